@@ -373,7 +373,7 @@ pub struct CycleCursor {
 
 impl CycleCursor {
     /// Reference speed [m/s] and grade [rad] at `t_s`, clamped to the ends of the trace.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&mut self, cycle: &Cycle, t_s: f64) -> (f64, f64) {
         let t = &cycle.time_s;
         let last = t.len() - 1;

@@ -77,25 +77,29 @@ impl Progress {
         }
     }
 
-    /// One simulation step done.
+    /// One simulation step done. Inlined into the step loop: the bar is looked at only every
+    /// `STEPS_PER_CHECK` steps, out of line.
+    #[inline(always)]
     pub fn step(&self, record: &Record) {
         let n = self.count.get() + 1;
         self.count.set(n);
-        if n % STEPS_PER_CHECK != 0 {
-            return;
+        if n % STEPS_PER_CHECK == 0 {
+            // Copies, not the record: what the step loop does not read it need not store.
+            self.update(n, record.lap, record.outputs.soc, record.t_s);
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn update(&self, n: u64, lap: u32, soc: f64, t_s: f64) {
         self.reveal_if_slow();
         if self.shown.get() {
             // Repeating laps: the bar shows the current lap, the message the SOC left.
             if self.until_empty {
                 let lap_steps = self.bar.length().unwrap_or(1).max(1);
                 self.bar.set_position(n % lap_steps);
-                self.bar.set_message(format!(
-                    "lap {} SOC {:.3} t {:.0} s",
-                    record.lap + 1,
-                    record.outputs.soc,
-                    record.t_s
-                ));
+                self.bar
+                    .set_message(format!("lap {} SOC {:.3} t {:.0} s", lap + 1, soc, t_s));
             } else {
                 self.bar.set_position(n);
             }

@@ -188,22 +188,29 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let bar = progress::Progress::steps(&cycle, &options, args.quiet);
     let mut bag_error = None;
     let started = Instant::now();
-    let mut summary = sim::run(&params, &cycle, &options, |record| {
-        bar.step(record);
-        if let Some(trace) = trace.as_mut() {
-            trace.push(&params, record);
-        }
-        if let (Some(file), None) = (csv.as_mut(), &write_error) {
-            if let Err(e) = write_csv_row(file.writer(), record) {
-                write_error = Some(e);
+    let writes_steps = trace.is_some() || csv.is_some() || bag.is_some();
+    let mut summary = if !writes_steps {
+        // Its own instance of the loop: nothing outside it reads a step's outputs, so the
+        // compiler keeps them in registers instead of storing every field.
+        sim::run(&params, &cycle, &options, |record| bar.step(record))?
+    } else {
+        sim::run(&params, &cycle, &options, |record| {
+            bar.step(record);
+            if let Some(trace) = trace.as_mut() {
+                trace.push(&params, record);
             }
-        }
-        if let (Some(bag), None) = (bag.as_mut(), &bag_error) {
-            if let Err(e) = bag.step(&params, record) {
-                bag_error = Some(e);
+            if let (Some(file), None) = (csv.as_mut(), &write_error) {
+                if let Err(e) = write_csv_row(file.writer(), record) {
+                    write_error = Some(e);
+                }
             }
-        }
-    })?;
+            if let (Some(bag), None) = (bag.as_mut(), &bag_error) {
+                if let Err(e) = bag.step(&params, record) {
+                    bag_error = Some(e);
+                }
+            }
+        })?
+    };
     if let Some(e) = bag_error {
         return Err(e);
     }

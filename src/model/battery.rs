@@ -58,8 +58,28 @@ impl BatteryParams {
     /// Open-circuit part of the cell voltage: every term of eq. 15 except `R0·i` [V].
     #[inline]
     pub fn cell_open_circuit_voltage_v(&self, soc: f64, filtered_current_a: f64) -> f64 {
+        let it = self.extracted_charge_ah(soc);
+        let exp_zone = (-self.cell_b_per_ah * it).exp();
+        self.cell_open_circuit_voltage_at_v(it, filtered_current_a, exp_zone)
+    }
+
+    /// `it`: charge taken out of a cell at this SOC [Ah], kept off the denominators' poles.
+    #[inline(always)]
+    pub fn extracted_charge_ah(&self, soc: f64) -> f64 {
         let q = self.cell_capacity_ah;
-        let it = ((1.0 - soc) * q).clamp(0.0, q * (1.0 - DENOMINATOR_FLOOR));
+        ((1.0 - soc) * q).clamp(0.0, q * (1.0 - DENOMINATOR_FLOOR))
+    }
+
+    /// [`Self::cell_open_circuit_voltage_v`] at an extracted charge `it` whose exponential-zone
+    /// factor `exp(−B·it)` the caller has already (see [`ExpZoneCache`]).
+    #[inline(always)]
+    pub fn cell_open_circuit_voltage_at_v(
+        &self,
+        it: f64,
+        filtered_current_a: f64,
+        exp_zone: f64,
+    ) -> f64 {
+        let q = self.cell_capacity_ah;
         // K·Q/(Q − it), with Q − it = SOC·Q (floored): one divide on the SOC chain.
         let polarization = self.cell_k_v_per_ah * q / (q - it);
         let filtered_term = if filtered_current_a >= 0.0 {
@@ -69,8 +89,7 @@ impl BatteryParams {
             self.cell_k_v_per_ah * q / (it + 0.1 * q).max(q * DENOMINATOR_FLOOR)
                 * filtered_current_a
         };
-        self.cell_e0_v - polarization * it + self.cell_a_v * (-self.cell_b_per_ah * it).exp()
-            - filtered_term
+        self.cell_e0_v - polarization * it + self.cell_a_v * exp_zone - filtered_term
     }
 
     /// The most power the pack can deliver at this open-circuit voltage, `N·V_oc²/(4·R0)` [W].
@@ -109,6 +128,49 @@ pub fn cell_current_for_power_a(
         2.0 * cell_power_w / denom
     } else {
         0.0
+    }
+}
+
+/// `exp(−B·it)` carried from step to step. A step moves `it` by ~10⁻⁷ Ah, so the new value is
+/// the previous one times `exp(−B·Δit)`, whose short series is exact to rounding there: a few
+/// multiply-adds on the SOC dependency chain instead of a libm call. A large jump (a SOC set
+/// from outside), another `B`, or every `EXP_ZONE_REFRESH_STEPS` steps (so that rounding
+/// cannot accumulate past ~10⁻¹³) takes the exponential afresh.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExpZoneCache {
+    it_ah: f64,
+    b_per_ah: f64,
+    value: f64,
+    steps_left: u32,
+}
+
+const EXP_ZONE_REFRESH_STEPS: u32 = 1024;
+/// Largest `|B·Δit|` the series takes: its first omitted term, x⁷/5040, is then < 10⁻²⁰
+/// (a cell at 4 A for 10 ms with the paper's B = 26.5/Ah moves x by 3·10⁻⁴).
+const EXP_ZONE_SERIES_MAX: f64 = 4e-3;
+
+impl ExpZoneCache {
+    #[inline(always)]
+    pub fn exp_neg(&mut self, b_per_ah: f64, it_ah: f64) -> f64 {
+        let x = -b_per_ah * (it_ah - self.it_ah);
+        let value =
+            if self.steps_left > 0 && b_per_ah == self.b_per_ah && x.abs() < EXP_ZONE_SERIES_MAX {
+                self.steps_left -= 1;
+                // Horner form of Σ xᵏ/k!, k ≤ 6.
+                let series = 1.0
+                    + x * (1.0
+                        + x * (1.0 / 2.0
+                            + x * (1.0 / 6.0
+                                + x * (1.0 / 24.0 + x * (1.0 / 120.0 + x * (1.0 / 720.0))))));
+                self.value * series
+            } else {
+                self.steps_left = EXP_ZONE_REFRESH_STEPS;
+                self.b_per_ah = b_per_ah;
+                (-b_per_ah * it_ah).exp()
+            };
+        self.it_ah = it_ah;
+        self.value = value;
+        value
     }
 }
 
@@ -167,5 +229,36 @@ pub fn step(
         pack_voltage_v: cell_voltage_v * f64::from(params.cells_series),
         pack_power_w,
         ohmic_loss_w: cells * params.cell_r0_ohm * cell_current_a * cell_current_a,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ExpZoneCache;
+
+    /// The carried exponential stays within a few ulps of a fresh `exp` along a long drive,
+    /// and starts afresh where `it` jumps or `B` changes.
+    #[test]
+    fn exp_zone_cache_tracks_the_exponential_to_rounding() {
+        let b_per_ah = 26.5487;
+        let mut cache = ExpZoneCache::default();
+        let mut it_ah = 0.05;
+        let mut worst_rel: f64 = 0.0;
+        for k in 0..200_000u32 {
+            // A cell at ±4 A for 10 ms, in bursts of discharge and charge.
+            let current_a = if (k / 700) % 3 == 0 { -2.5 } else { 4.0 };
+            it_ah += current_a * 0.01 / 3600.0;
+            let carried = cache.exp_neg(b_per_ah, it_ah);
+            let fresh = (-b_per_ah * it_ah).exp();
+            worst_rel = worst_rel.max((carried - fresh).abs() / fresh);
+        }
+        assert!(worst_rel < 1e-13, "worst relative error {worst_rel:e}");
+
+        // A SOC set from outside: no series across the jump.
+        let jumped = cache.exp_neg(b_per_ah, 1.5);
+        assert_eq!(jumped, (-b_per_ah * 1.5).exp());
+        // Another B (a parameter changed at run time): fresh as well.
+        let other_b = cache.exp_neg(3.0, 1.5 + 1e-7);
+        assert_eq!(other_b, (-3.0f64 * (1.5 + 1e-7)).exp());
     }
 }

@@ -79,13 +79,22 @@ impl EfficiencyMap {
     /// Electrical power at the drive's DC side [W] for a shaft power [W] (positive motoring) at a
     /// shaft speed and torque magnitude. `None` for `kind: none`. With no shaft power the inverter
     /// is idle and draws nothing (the spin loss of an unexcited motor is not modelled).
-    #[inline]
+    #[inline(always)]
     pub fn electrical_power_w(
         &self,
         shaft_power_w: f64,
         speed_rpm: f64,
         torque_nm: f64,
     ) -> Option<f64> {
+        // The default motor has no map: that test stays in the step loop, the lookup does not.
+        if self.kind == MapKind::None {
+            return None;
+        }
+        self.map_power_w(shaft_power_w, speed_rpm, torque_nm)
+    }
+
+    #[inline(never)]
+    fn map_power_w(&self, shaft_power_w: f64, speed_rpm: f64, torque_nm: f64) -> Option<f64> {
         let torque_nm = torque_nm.abs();
         let motoring = shaft_power_w >= 0.0;
         Some(match self.kind {

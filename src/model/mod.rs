@@ -66,6 +66,7 @@ pub struct State {
     /// RC branch voltages of the equivalent-circuit battery (`battery.model: ecm`).
     pub ecm: EcmState,
     battery_filter: GainCache,
+    exp_zone: battery::ExpZoneCache,
     grade: vehicle::Grade,
     envelope_cursor: motor::TableCursor,
 }
@@ -81,6 +82,7 @@ impl State {
             ledger: EnergyLedger::default(),
             ecm: EcmState::default(),
             battery_filter: GainCache::default(),
+            exp_zone: battery::ExpZoneCache::default(),
             grade: vehicle::Grade::default(),
             envelope_cursor: motor::TableCursor::default(),
         }
@@ -220,7 +222,7 @@ fn integrate_motion(
 
 /// The cells as a source over a step: the open-circuit cell voltage, the pack's power limit, and
 /// for the ECM its mean-over-the-step Thevenin equivalent (the generic model's is V_oc behind R0).
-#[inline]
+#[inline(always)]
 fn battery_source(
     battery_params: &BatteryParams,
     state: &mut State,
@@ -229,8 +231,13 @@ fn battery_source(
     let soc = state.battery.soc;
     match battery_params.model {
         BatteryModel::Generic => {
-            let voc =
-                battery_params.cell_open_circuit_voltage_v(soc, state.battery.filtered_current_a);
+            let it = battery_params.extracted_charge_ah(soc);
+            let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
+            let voc = battery_params.cell_open_circuit_voltage_at_v(
+                it,
+                state.battery.filtered_current_a,
+                exp_zone,
+            );
             (voc, battery_params.max_pack_power_w(voc), None)
         }
         BatteryModel::Ecm => {
@@ -246,7 +253,7 @@ fn battery_source(
 }
 
 /// Draw `pack_power_w` (within the limit of [`battery_source`]) from the selected cell model.
-#[inline]
+#[inline(always)]
 fn battery_draw(
     battery_params: &BatteryParams,
     state: &mut State,

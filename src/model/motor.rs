@@ -55,7 +55,7 @@ impl MotorParams {
 
     /// [`Self::envelope_torque_nm`] starting the search where the previous call ended: a vehicle's
     /// speed changes little between steps, so this is O(1) where a bisection would mispredict.
-    #[inline]
+    #[inline(always)]
     pub fn envelope_torque_from(&self, speed_rpm: f64, cursor: &mut TableCursor) -> f64 {
         let rpm = &self.torque_curve_rpm;
         let nm = &self.torque_curve_nm;
