@@ -50,6 +50,28 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
             BatchSize::SmallInput,
         )
     });
+    // Two vehicles stepped in the same loop, one after the other: their dependency chains are
+    // independent, so if one vehicle's step is bound by the latency of its chain (speed → forces
+    // → speed, SOC → V_oc → current → SOC) rather than by instruction throughput, two cost
+    // less than twice one. Elements are vehicle-steps, so the figures compare directly.
+    group.bench_function("model_1000_steps_two_vehicles_interleaved", |b| {
+        b.iter_batched_ref(
+            || {
+                let mut s = State::new(&params);
+                s.speed_mps = 15.0;
+                let mut other = s.clone();
+                other.speed_mps = 12.0;
+                (s, other)
+            },
+            |(state, other)| {
+                for inputs in &pattern[..500] {
+                    black_box(model::step(&params, state, inputs, 0.01));
+                    black_box(model::step(&params, other, inputs, 0.01));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
     group.bench_function("driver_and_model_1000_steps", |b| {
         b.iter_batched_ref(
             || (State::new(&params), Driver::default()),
