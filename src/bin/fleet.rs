@@ -360,7 +360,9 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     let topics = wanted(&args.topics)?;
     let env = RosEnv::from_env()?;
     let setup_started = Instant::now();
-    let context = context::create(&env)?;
+    // One participant for every car: its enclave is ROS_SECURITY_ENCLAVE_OVERRIDE's.
+    let (context, security) = context::create(&env, None)?;
+    eprintln!("[fleet] {security}");
     let profile = qos(args.qos_depth);
     let duration_ns = (cycle.duration_s() * 1e9).round() as u64;
     let offset_step_ns = (args.offset_s * 1e9).round() as u64;

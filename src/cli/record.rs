@@ -181,7 +181,7 @@ pub fn run(args: &RecordArgs) -> Result<()> {
         .enable_all()
         .build()
         .context("cannot start the async runtime")?;
-    runtime.block_on(record(args, topics, split_ns))
+    runtime.block_on(record(args, topics, split_ns, ros.enclave.as_deref()))
 }
 
 struct Progress {
@@ -220,9 +220,11 @@ async fn record(
     args: &RecordArgs,
     topics: Vec<(String, &'static GraphTopic)>,
     split_ns: Option<u64>,
+    enclave: Option<&str>,
 ) -> Result<()> {
     let env = RosEnv::from_env()?;
-    let ctx = context::create(&env)?;
+    let (ctx, security) = context::create(&env, enclave)?;
+    eprintln!("{security}");
     let node_name =
         NodeName::new("/", "ev_plant_recorder").map_err(|e| anyhow!("node name: {e:?}"))?;
     let mut node = ctx

@@ -8,6 +8,7 @@
 //!   last one wins (as rcl does).
 //! - `-r FROM:=TO` / `--remap FROM:=TO`: a topic remap; `NODE:FROM:=TO` applies to node NODE only.
 //! - `-r __ns:=/NS`, `-r __node:=NAME`: namespace and node name.
+//! - `-e ENCLAVE` / `--enclave ENCLAVE`: the DDS Security enclave (see [`super::security`]).
 //! - `--log-level LEVEL` (or `--log-level NAME:=LEVEL`), `--enable-rosout-logs`,
 //!   `--disable-rosout-logs`, `--enable-stdout-logs`, `--disable-stdout-logs`: accepted, so
 //!   `ros2 launch` and `ros2 run` command lines work; only the level and rosout switch are used.
@@ -19,6 +20,8 @@ use std::fmt;
 use std::path::PathBuf;
 
 use serde_yaml::Value;
+
+use super::security::SecurityEnv;
 
 /// One parameter source, kept in command-line order.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +49,8 @@ pub struct RosArgs {
     pub node_name: Option<String>,
     pub log_level: Option<String>,
     pub rosout: Option<bool>,
+    /// `--enclave`: the enclave's name, checked when security is enabled.
+    pub enclave: Option<String>,
     /// Arguments that were not ROS arguments (program name excluded).
     pub other: Vec<String>,
 }
@@ -141,6 +146,7 @@ impl RosArgs {
                         out.log_level = Some(level.to_lowercase());
                     }
                 }
+                "-e" | "--enclave" => out.enclave = Some(value_of(&arg)?),
                 "--enable-rosout-logs" => out.rosout = Some(true),
                 "--disable-rosout-logs" => out.rosout = Some(false),
                 "--enable-stdout-logs"
@@ -150,7 +156,7 @@ impl RosArgs {
                 other => {
                     return Err(ArgsError(format!(
                         "unknown ROS argument `{other}` (understood: -p, --params-file, -r, \
-                         --log-level, --enable/--disable-rosout-logs)"
+                         -e/--enclave, --log-level, --enable/--disable-rosout-logs)"
                     )))
                 }
             }
@@ -215,12 +221,14 @@ pub fn resolve_topic<'a>(
     full
 }
 
-/// The ROS environment: domain and discovery range.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The ROS environment: domain, discovery range and DDS Security.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RosEnv {
     pub domain_id: u16,
     /// Keep DDS on the loopback interface.
     pub localhost_only: bool,
+    /// The `ROS_SECURITY_*` variables.
+    pub security: SecurityEnv,
 }
 
 impl RosEnv {
@@ -258,6 +266,7 @@ impl RosEnv {
         Ok(Self {
             domain_id,
             localhost_only: localhost_only_var || localhost_range,
+            security: SecurityEnv::from_vars(&get)?,
         })
     }
 
@@ -352,6 +361,12 @@ mod tests {
         assert_eq!(a.log_level.as_deref(), Some("debug"));
         assert_eq!(a.rosout, Some(false));
         assert_eq!(a.params.len(), 1);
+        let a = parse(&["--ros-args", "--enclave", "/ev/vehicle_plant"]);
+        assert_eq!(a.enclave.as_deref(), Some("/ev/vehicle_plant"));
+        assert_eq!(
+            parse(&["--ros-args", "-e", "/x"]).enclave.as_deref(),
+            Some("/x")
+        );
     }
 
     #[test]
@@ -366,6 +381,7 @@ mod tests {
                 "not a valid namespace",
             ),
             (&["--ros-args", "-p", "x:=[1, 2"][..], "not a value"),
+            (&["--ros-args", "--enclave"][..], "needs a value"),
         ] {
             let err = RosArgs::parse(args.iter().copied()).unwrap_err();
             assert!(err.to_string().contains(needle), "{args:?}: {err}");
@@ -386,7 +402,8 @@ mod tests {
             env(&[]).unwrap(),
             RosEnv {
                 domain_id: 0,
-                localhost_only: false
+                localhost_only: false,
+                security: SecurityEnv::default(),
             }
         );
         let e = env(&[("ROS_DOMAIN_ID", "42"), ("ROS_LOCALHOST_ONLY", "1")]).unwrap();

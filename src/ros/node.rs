@@ -16,6 +16,7 @@ use super::args::{resolve_topic, Remap, RosArgs, RosEnv};
 use super::context;
 use super::msgs::RosType;
 use super::params::{checks, NodeParam, ParamHandle};
+use super::security::Plan;
 use ros2_client::ParameterValue;
 
 /// Node parameter: keep-last depth of every publisher and subscription.
@@ -95,7 +96,7 @@ impl RosNode {
             None => LogLevel::Info,
         };
 
-        let context = context::create(&env)?;
+        let (context, security) = context::create(&env, args.enclave.as_deref())?;
         let options = params.node_options(
             NodeOptions::new()
                 .enable_rosout(args.rosout.unwrap_or(true))
@@ -130,6 +131,11 @@ impl RosNode {
                 }
             ),
         );
+        let level = match security {
+            Plan::Fallback { .. } => LogLevel::Warn,
+            Plan::Off | Plan::Secured { .. } => LogLevel::Info,
+        };
+        this.log(level, &security.to_string());
         Ok((this, spinner))
     }
 
