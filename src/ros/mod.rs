@@ -3,14 +3,16 @@
 //! [`node::main`] with a node's parameters and loop.
 //!
 //! - [`args`]: the `--ros-args` subset and the ROS environment variables.
-//! - [`context`]: the DDS participant (loopback only when the environment asks).
+//! - [`context`]: the DDS participant (loopback only, secured, when the environment asks).
+//! - [`security`]: DDS Security from the `ROS_SECURITY_*` variables and `--enclave`.
 //! - [`msgs`]: message structs mirroring the `.msg` definitions.
 //! - [`clock`]: wall, sim-time and lockstep time.
 //! - [`params`]: declared parameters, validated as a whole on every change.
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`report`]: model outputs as messages.
 //! - [`node`]: what every node does the same way.
-//! - [`plant`], [`driver`], [`drive_cycle`]: the nodes.
+//! - [`plant`], [`driver`], [`drive_cycle`]: the nodes; [`operator`]: constant pedals and a
+//!   printout of the state (a scriptable test driver).
 
 pub mod args;
 pub mod clock;
@@ -19,10 +21,12 @@ pub mod drive_cycle;
 pub mod driver;
 pub mod msgs;
 pub mod node;
+pub mod operator;
 pub mod params;
 pub mod plant;
 pub mod report;
 pub mod safety;
+pub mod security;
 
 /// Every node parameter of the three nodes (model parameters excluded): what a shared
 /// parameter file may hold besides the model's keys.
@@ -31,6 +35,7 @@ pub fn node_parameter_names() -> Vec<&'static str> {
         plant::parameters(),
         driver::parameters(),
         drive_cycle::parameters(),
+        operator::parameters(),
         node::common_params(),
     ]
     .iter()
