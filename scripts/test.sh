@@ -15,14 +15,28 @@ mkdir -p "$(dirname "$EV_PLANT_VENV")"
 
 stage() { printf '\n[test] %s\n' "$*"; }
 
+# apt_install NAME PKG...: Debian packages, when root with apt-get; log in target/apt-NAME.log.
+apt_install() {
+    local name=$1
+    shift
+    if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null; then
+        { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q "$@"; } \
+            > "target/apt-$name.log" 2>&1 || echo "[test] apt-get install $* failed: see target/apt-$name.log"
+    else
+        echo "[test] $name missing and cannot be installed here (not root or no apt-get)"
+    fi
+}
+
+stage "OpenSSL headers for --features security (Debian's libssl-dev and pkg-config)"
+# The system OpenSSL rather than RustDDS's vendored build: no OpenSSL compile from source (minutes on
+# 2 cores) and security fixes from the distribution; a missing package fails the build, not a test.
+if ! { command -v pkg-config >/dev/null && pkg-config --exists openssl; }; then
+    apt_install openssl libssl-dev pkg-config
+fi
+
 stage "Chromium for the report test (Debian's chromium; the test fails rather than skips here)"
 if ! command -v chromium >/dev/null; then
-    if [[ $(id -u) -eq 0 ]] && command -v apt-get >/dev/null; then
-        { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; } \
-            > target/apt-chromium.log 2>&1 || echo "[test] apt-get install chromium failed: see target/apt-chromium.log"
-    else
-        echo "[test] chromium missing and cannot be installed here (not root or no apt-get)"
-    fi
+    apt_install chromium chromium
 fi
 if command -v chromium >/dev/null; then
     export EV_PLANT_REQUIRE_CHROMIUM=1
@@ -30,12 +44,14 @@ else
     echo "[test] no chromium: the headless-browser report test will be SKIPPED"
 fi
 
-stage "cargo build --release (binaries the ROS tests start)"
-cargo build --release --bins
+# One build, with DDS Security (tests/python/test_security.py needs it; the crate also builds
+# and passes without the feature).
+stage "cargo build --release --features security (binaries the ROS tests start)"
+cargo build --release --bins --features security
 
-stage "cargo test --release (model, CLI, ROS unit tests)"
+stage "cargo test --release --features security (model, CLI, ROS unit tests)"
 set +e
-cargo test --release --no-fail-fast 2>&1 | tee target/rust-tests.log
+cargo test --release --features security --no-fail-fast 2>&1 | tee target/rust-tests.log
 rust_rc=${PIPESTATUS[0]}
 set -e
 
