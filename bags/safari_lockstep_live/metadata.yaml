@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 8
   storage_identifier: mcap
   duration:
-    nanoseconds: 1659924499
+    nanoseconds: 1949058502
   starting_time:
-    nanoseconds_since_epoch: 1797126723047734113
+    nanoseconds_since_epoch: 1797134324342048233
   message_count: 6034
   topics_with_message_count:
   - topic_metadata:
@@ -80,9 +80,9 @@ rosbag2_bagfile_information:
   files:
   - path: safari_lockstep_live_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797126723047734113
+      nanoseconds_since_epoch: 1797134324342048233
     duration:
-      nanoseconds: 1659924499
+      nanoseconds: 1949058502
     message_count: 6034
   custom_data:
     producer: ev_plant 0.1.0

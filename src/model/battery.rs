@@ -109,7 +109,7 @@ impl BatteryParams {
 /// `N·V_oc²/(4·R)`: the most `cells` cells behind `resistance_ohm` each can deliver [W].
 #[inline]
 pub fn pack_power_limit_w(cells: u32, cell_open_circuit_v: f64, resistance_ohm: f64) -> f64 {
-    f64::from(cells) * cell_open_circuit_v * cell_open_circuit_v / (4.0 * resistance_ohm)
+    f64::from(cells) * cell_open_circuit_v * cell_open_circuit_v * (0.25 / resistance_ohm)
 }
 
 /// The smaller root of `R·I² − V_oc·I + P = 0`: the current that delivers `cell_power_w` from a
@@ -219,8 +219,9 @@ pub fn step(
     let cells = f64::from(params.cells_total);
     let cell_current_a = params.cell_current_a(cell_open_circuit_v, pack_power_w * (1.0 / cells));
     let cell_voltage_v = cell_open_circuit_v - params.cell_r0_ohm * cell_current_a;
+    // The per-step SOC per ampere is a constant of the run: no divide on the SOC chain.
     state.soc =
-        (state.soc - cell_current_a * dt_s / (3600.0 * params.cell_capacity_ah)).clamp(0.0, 1.0);
+        (state.soc - cell_current_a * (dt_s / (3600.0 * params.cell_capacity_ah))).clamp(0.0, 1.0);
     state.filtered_current_a += filter_gain * (cell_current_a - state.filtered_current_a);
     BatteryStep {
         cell_current_a,

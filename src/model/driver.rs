@@ -63,10 +63,13 @@ pub fn command(
         return Pedals::default();
     }
     let error_mps = reference_mps - speed_mps;
+    // Multiplications by reciprocals of per-run constants: a divide on the speed's dependency
+    // chain costs more than the rest of the controller.
+    let per_dt = 1.0 / dt_s;
     let (reference_accel_mps2, raw_error_rate_mps2) = match state.previous_reference_mps {
         Some(previous) => (
-            (reference_mps - previous) / dt_s,
-            (error_mps - state.previous_error_mps) / dt_s,
+            (reference_mps - previous) * per_dt,
+            (error_mps - state.previous_error_mps) * per_dt,
         ),
         // First step: no history, no derivative kick.
         None => (0.0, 0.0),
@@ -82,13 +85,13 @@ pub fn command(
     let force_n = scales.effective_mass_kg * demanded_accel_mps2;
     if force_n > 0.0 {
         Pedals {
-            accelerator: (force_n / scales.full_accelerator_force_n).min(1.0),
+            accelerator: (force_n * (1.0 / scales.full_accelerator_force_n)).min(1.0),
             brake: 0.0,
         }
     } else if force_n < 0.0 {
         Pedals {
             accelerator: 0.0,
-            brake: (-force_n / scales.full_brake_force_n).min(1.0),
+            brake: (-force_n * (1.0 / scales.full_brake_force_n)).min(1.0),
         }
     } else {
         Pedals::default()
