@@ -36,6 +36,8 @@ pub struct Ticker {
     thread: Option<JoinHandle<()>>,
     /// System time of step 0 [ns since the epoch]: stamps are `origin_ns + n·period`.
     pub origin_ns: u64,
+    start: Instant,
+    period_ns: u64,
 }
 
 impl Ticker {
@@ -67,7 +69,19 @@ impl Ticker {
             stop,
             thread: Some(thread),
             origin_ns,
+            start,
+            period_ns,
         }
+    }
+
+    /// How long ago step `n` became due (0 if it is not due yet) [ns].
+    pub fn lateness_ns(&self, n: u64) -> u64 {
+        let deadline = self.start + Duration::from_nanos(n.saturating_mul(self.period_ns));
+        Instant::now()
+            .saturating_duration_since(deadline)
+            .as_nanos()
+            .try_into()
+            .unwrap_or(u64::MAX)
     }
 
     /// Wait until a step later than `done` is due; returns the number of the latest due step.

@@ -10,6 +10,7 @@
 //! - [`params`]: declared parameters, validated as a whole on every change.
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`report`]: model outputs as messages.
+//! - [`limits`]: battery-limit events as log lines (once per event).
 //! - [`node`]: what every node does the same way.
 //! - [`plant`], [`driver`], [`drive_cycle`]: the nodes; [`operator`]: constant pedals and a
 //!   printout of the state (a scriptable test driver).
@@ -19,6 +20,7 @@ pub mod clock;
 pub mod context;
 pub mod drive_cycle;
 pub mod driver;
+pub mod limits;
 pub mod msgs;
 pub mod node;
 pub mod operator;

@@ -35,6 +35,7 @@ use crate::route::{Route, RouteCursor};
 use crate::sim::{ns_to_s, step_ns, Driver};
 
 use super::clock::{system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker};
+use super::limits::LimitLog;
 use super::msgs::{BatteryState, Clock, DriverCommand, Float64, Odometry, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
 use super::params::{checks, NodeParam, ParamHandle, USE_SIM_TIME};
@@ -185,6 +186,12 @@ pub struct PlantSummary {
     pub clamped_commands: u32,
     pub lockstep_stale_commands: u64,
     pub lockstep_future_commands: u64,
+    /// Command messages read (`cmd/driver`, `cmd/accelerator`, `cmd/brake`; real-time modes).
+    pub commands_received: u64,
+    /// Wall clock only: the largest delay from a step's due instant to the loop taking it [ms].
+    pub step_lag_max_ms: f64,
+    /// Wall clock only: steps taken in a catch-up (several due at once) beyond the first.
+    pub catch_up_steps: u64,
     /// Wall time from the first step to the last (s) (waiting for a driver to join is not
     /// counted).
     pub wall_time_s: f64,
@@ -221,6 +228,20 @@ struct Plant {
     lockstep_gate: LockstepGate,
     /// When the first step was taken, and the last.
     stepping: Option<(Instant, Instant)>,
+    limit_log: LimitLog,
+    /// `cmd/driver`, `cmd/accelerator` and `cmd/brake` messages read (valid or not).
+    commands_received: u64,
+    lag: StepLag,
+}
+
+/// How late the wall-clock step loop runs behind its schedule: what a flood of commands or a
+/// loaded machine does to it.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepLag {
+    /// Largest delay from a step's due instant to the loop taking it [ns].
+    max_ns: u64,
+    /// Steps taken in a catch-up (more than one due at once), beyond the first of each.
+    catch_up_steps: u64,
 }
 
 impl Plant {
@@ -289,6 +310,9 @@ impl Plant {
             soc_start,
             lockstep_gate: LockstepGate::default(),
             stepping: None,
+            limit_log: LimitLog::default(),
+            commands_received: 0,
+            lag: StepLag::default(),
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -405,8 +429,13 @@ impl Plant {
             brake: pedals.brake,
             grade_rad,
         };
+        let end_ns = t_ns + self.tick_ns;
         for _ in 0..self.substeps {
             self.last = model::step(&self.model, &mut self.state, &inputs, self.model_dt_s);
+            self.limit_log
+                .update(end_ns, &self.model, &self.last, |level, line| {
+                    node.log(level, line)
+                });
         }
         self.ticks += 1;
         let now = Instant::now();
@@ -456,12 +485,14 @@ impl Plant {
     }
 
     fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
+        self.commands_received += 1;
         if let Some(line) = self.gate.command(now_ns, cmd.accelerator, cmd.brake) {
             node.warn(&line);
         }
     }
 
     fn on_pedal(&mut self, node: &RosNode, now_ns: u64, value: f64, is_brake: bool) {
+        self.commands_received += 1;
         if let Some(line) = self.gate.pedal(now_ns, value, is_brake) {
             node.warn(&line);
         }
@@ -500,6 +531,9 @@ impl Plant {
             clamped_commands: self.gate.bad.clamped,
             lockstep_stale_commands: self.lockstep_gate.stale,
             lockstep_future_commands: self.lockstep_gate.future,
+            commands_received: self.commands_received,
+            step_lag_max_ms: self.lag.max_ns as f64 * 1e-6,
+            catch_up_steps: self.lag.catch_up_steps,
             wall_time_s: self
                 .stepping
                 .map_or(0.0, |(first, last)| (last - first).as_secs_f64()),
@@ -741,13 +775,19 @@ async fn run_real_time(
     }
     let wall = matches!(time, TimeSource::Wall(_));
     let now = |clock_ns: u64| if wall { system_now_ns() } else { clock_ns };
+    // Set by the wall-clock branch when it wakes: how late the first due step is [ns].
+    let mut plant_lag: u64 = 0;
     loop {
         tokio::select! {
             biased;
             sig = &mut s.shutdown => return sig,
             due = async {
                 match &mut time {
-                    TimeSource::Wall(ticker) => ticker.wait_past(plant.ticks).await - plant.ticks,
+                    TimeSource::Wall(ticker) => {
+                        let due = ticker.wait_past(plant.ticks).await - plant.ticks;
+                        plant_lag = ticker.lateness_ns(plant.ticks + 1);
+                        due
+                    }
                     TimeSource::Sim(schedule) => loop {
                         let Ok((clock, _)) = next(&mut s.clocks).await else { continue };
                         clock_ns = clock.clock.to_ns();
@@ -760,6 +800,8 @@ async fn run_real_time(
                     },
                 }
             } => {
+                plant.lag.max_ns = plant.lag.max_ns.max(plant_lag);
+                plant.lag.catch_up_steps += due.saturating_sub(1);
                 for _ in 0..due.min(MAX_CATCH_UP) {
                     plant.step(node, None);
                 }
