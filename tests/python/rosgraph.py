@@ -2,6 +2,7 @@
 
 * ``node_binaries()``: the built executables (``EV_PLANT_BIN_DIR``, else ``$CARGO_TARGET_DIR/release``,
   else ``target/release``; ``scripts/test_python.sh`` builds them first).
+* ``bins`` (fixture), ``ros_args``: those executables, and their ``--ros-args`` command line.
 * ``Probe``: an rclpy node spinning in a background thread that records what it subscribes to and
   publishes commands, with polling helpers that all have timeouts.
 """
@@ -151,6 +152,20 @@ class Probe:
         self._thread.join(timeout=5)
         self.executor.remove_node(self.node)
         self.node.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def bins():
+    """The built executables by name (see node_binaries)."""
+    return node_binaries()
+
+
+def ros_args(*pairs: str, extra: tuple[str, ...] = ()) -> list[str]:
+    """`--ros-args -p PAIR ...` then `extra` (e.g. remaps)."""
+    args = ["--ros-args"]
+    for pair in pairs:
+        args += ["-p", pair]
+    return args + list(extra)
 
 
 @pytest.fixture

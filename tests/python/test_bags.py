@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from rosgraph import REPO_ROOT, node_binaries, probe, wait_until, write_cycle_segment  # noqa: F401
+from rosgraph import REPO_ROOT, bins, probe, wait_until, write_cycle_segment  # noqa: F401
 
 # What the plant publishes (src/bag/plant_topics.rs): the Float64 outputs, then the rest.
 FLOAT64_OUTPUTS = ("vehicle/speed", "motor/torque", "motor/speed", "battery/voltage", "battery/current", "battery/soc")
@@ -28,11 +28,6 @@ PLANT_TOPICS = {
     **{f"/{name}": "std_msgs/msg/Float64" for name in FLOAT64_OUTPUTS},
     "/battery/state": "sensor_msgs/msg/BatteryState",
 }
-
-
-@pytest.fixture(scope="module")
-def bins():
-    return node_binaries()
 
 
 def run_ok(spawn, args, name, timeout=120.0):

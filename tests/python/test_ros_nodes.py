@@ -13,31 +13,20 @@ import time
 
 import pytest
 
-from rosgraph import (  # noqa: F401  (probe is a fixture)
+from rosgraph import (  # noqa: F401  (bins and probe are fixtures)
     DISCOVERY_TIMEOUT_S,
     REPO_ROOT,
+    bins,
     driver_command,
     finite_state,
-    node_binaries,
     probe,
+    ros_args,
     stamp_ns,
     wait_until,
     write_cycle_segment,
 )
 
 pytestmark = pytest.mark.dds
-
-
-@pytest.fixture(scope="module")
-def bins():
-    return node_binaries()
-
-
-def ros_args(*pairs: str, extra: tuple[str, ...] = ()) -> list[str]:
-    args = ["--ros-args"]
-    for pair in pairs:
-        args += ["-p", pair]
-    return args + list(extra)
 
 
 def msg_types():
