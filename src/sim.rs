@@ -13,6 +13,9 @@ use crate::route::RouteCursor;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
     pub dt_s: f64,
+    /// Laps of the cycle to drive, back to back (the driver keeps its memory across the seam,
+    /// as a looping `driver_model` does). Ignored with `until_empty`.
+    pub laps: u32,
     /// Repeat the cycle until the battery reaches `battery.soc_min`.
     pub until_empty: bool,
     /// Safety stop for `until_empty` (a vehicle that never empties its battery).
@@ -25,6 +28,7 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             dt_s: 0.01,
+            laps: 1,
             until_empty: false,
             max_laps: 1000,
             tracking_tolerance_kmh: 2.0,
@@ -321,7 +325,12 @@ pub fn run(
             }
         }
         lap += 1;
-        if !options.until_empty || lap >= options.max_laps {
+        let last_lap = if options.until_empty {
+            options.max_laps
+        } else {
+            options.laps
+        };
+        if lap >= last_lap {
             break;
         }
     }

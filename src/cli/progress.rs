@@ -18,9 +18,10 @@ pub const SHOW_AFTER: Duration = Duration::from_secs(1);
 /// Steps between two looks at the clock: the observer runs every step, the clock need not.
 const STEPS_PER_CHECK: u64 = 2048;
 
-/// Steps in one lap of `cycle` at the options' `dt`.
+/// Steps of the laps asked for (one lap when repeating until empty) at the options' `dt`.
 pub fn expected_steps(cycle: &Cycle, options: &RunOptions) -> usize {
-    (cycle.duration_s() / options.dt_s).ceil() as usize
+    let laps = if options.until_empty { 1 } else { options.laps };
+    (cycle.duration_s() / options.dt_s).ceil() as usize * laps.max(1) as usize
 }
 
 /// A bar that stays hidden until its work has taken [`SHOW_AFTER`].

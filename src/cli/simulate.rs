@@ -40,6 +40,9 @@ pub struct SimulateArgs {
     /// Repeat the cycle until the battery reaches battery.soc_min; report the driven range.
     #[arg(long)]
     pub until_empty: bool,
+    /// Drive the cycle this many times back to back (as a looping plant and driver_model do).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "until_empty")]
+    pub laps: u32,
     /// Write the paper's Figs. 10–15 and an overview, as PNG and SVG, into this directory.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
@@ -159,6 +162,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     }
     let options = RunOptions {
         dt_s: args.dt,
+        laps: args.laps,
         until_empty: args.until_empty,
         ..RunOptions::default()
     };
