@@ -188,6 +188,12 @@ pub struct PlantSummary {
     /// Wall time from the first step to the last (s) (waiting for a driver to join is not
     /// counted).
     pub wall_time_s: f64,
+    /// `vehicle/state` messages sent (lockstep republishes included), so that a subscriber can
+    /// tell message loss from steps the plant never published.
+    pub states_published: u64,
+    /// Steps taken on the wall clock or `/clock` without a state of their own: a late wake-up
+    /// takes every due step and publishes only the last (0 when the loop kept real time).
+    pub steps_caught_up: u64,
 }
 
 struct Plant {
@@ -221,6 +227,8 @@ struct Plant {
     lockstep_gate: LockstepGate,
     /// When the first step was taken, and the last.
     stepping: Option<(Instant, Instant)>,
+    states_published: u64,
+    steps_caught_up: u64,
 }
 
 impl Plant {
@@ -289,6 +297,8 @@ impl Plant {
             soc_start,
             lockstep_gate: LockstepGate::default(),
             stepping: None,
+            states_published: 0,
+            steps_caught_up: 0,
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -423,7 +433,8 @@ impl Plant {
                 && self.cycle.as_ref().is_some_and(|c| c.finished(t)))
     }
 
-    fn publish(&self, node: &RosNode, pubs: &Publishers) {
+    fn publish(&mut self, node: &RosNode, pubs: &Publishers) {
+        self.states_published += 1;
         let stamp = self.ctx.stamp_ns;
         let (m, s, o) = (&*self.model, &self.state, &self.last);
         let float = |p: &Publisher<Float64>, data: f64| {
@@ -503,6 +514,8 @@ impl Plant {
             wall_time_s: self
                 .stepping
                 .map_or(0.0, |(first, last)| (last - first).as_secs_f64()),
+            states_published: self.states_published,
+            steps_caught_up: self.steps_caught_up,
         }
     }
 }
@@ -760,9 +773,11 @@ async fn run_real_time(
                     },
                 }
             } => {
-                for _ in 0..due.min(MAX_CATCH_UP) {
+                let taken = due.min(MAX_CATCH_UP);
+                for _ in 0..taken {
                     plant.step(node, None);
                 }
+                plant.steps_caught_up += taken.saturating_sub(1);
                 if due > 0 {
                     plant.publish(node, pubs);
                 }
