@@ -6,6 +6,7 @@
 use ev_plant::config;
 use ev_plant::model::{self, Inputs, Params, State};
 use proptest::prelude::*;
+use proptest::test_runner::{FileFailurePersistence, TestCaseError};
 
 /// Pedal values from every corner a ROS topic can deliver.
 fn pedal() -> impl Strategy<Value = f64> {
@@ -59,43 +60,126 @@ fn params() -> impl Strategy<Value = Params> {
         })
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+/// Cases of a property: `default`, or PROPTEST_CASES when set (scripts/nightly.sh). An explicit
+/// `cases:` in a ProptestConfig would ignore the variable, which proptest reads only in its
+/// default config.
+fn cases(default: u32) -> u32 {
+    match std::env::var("PROPTEST_CASES") {
+        Ok(v) => v
+            .parse()
+            .unwrap_or_else(|_| panic!("PROPTEST_CASES must be a whole number, got {v:?}")),
+        Err(_) => default,
+    }
+}
 
-    #[test]
-    fn state_stays_physical_and_the_ledger_closes(
-        p in params(),
-        dt in 1e-4..0.1f64,
+/// Model steps one case runs, checking every invariant after each; the count on success.
+fn check_physical_run(
+    p: &Params,
+    dt: f64,
+    commands: &[(Inputs, usize)],
+) -> Result<u64, TestCaseError> {
+    let mut state = State::new(p);
+    let mut steps = 0u64;
+    for (inputs, hold) in commands {
+        for _ in 0..*hold {
+            let out = model::step(p, &mut state, inputs, dt);
+            steps += 1;
+            prop_assert!(
+                state.speed_mps.is_finite() && state.speed_mps >= 0.0,
+                "speed {}",
+                state.speed_mps
+            );
+            prop_assert!(state.distance_m.is_finite() && state.distance_m >= 0.0);
+            prop_assert!(
+                (0.0..=1.0).contains(&state.battery.soc),
+                "soc {}",
+                state.battery.soc
+            );
+            prop_assert!(state.battery.filtered_current_a.is_finite());
+            prop_assert!(out.accelerator >= 0.0 && out.accelerator <= 1.0);
+            prop_assert!(out.brake >= 0.0 && out.brake <= 1.0);
+            prop_assert!(
+                !(out.accelerator > 0.0 && out.brake > 0.0),
+                "both pedals applied"
+            );
+            prop_assert!(
+                out.battery.pack_voltage_v.is_finite() && out.battery.pack_current_a.is_finite()
+            );
+            prop_assert!(out.motor_torque_nm.is_finite());
+            let regen_shaft_w = -out.motor_shaft_power_w.min(0.0);
+            prop_assert!(
+                regen_shaft_w <= p.brakes.max_regen_power_w * (1.0 + 1e-9) + 1e-9,
+                "regen {} W above {} W",
+                regen_shaft_w,
+                p.brakes.max_regen_power_w
+            );
+        }
+    }
+    let l = &state.ledger;
+    // Relative to the largest flow, so a run that nets to zero is still judged fairly.
+    let scale = [
+        l.battery_j,
+        l.auxiliary_j,
+        l.traction_electrical_j,
+        l.regen_recovered_j,
+        l.friction_brake_j,
+    ]
+    .iter()
+    .fold(1.0f64, |m, x| m.max(x.abs()));
+    let residual = (l.battery_j - l.accounted_j()).abs() / scale;
+    prop_assert!(
+        residual < 1e-9,
+        "ledger residual {residual:e} after {steps} steps"
+    );
+    Ok(steps)
+}
+
+/// Where failures are kept and replayed from. proptest's default (`SourceParallel`) looks for a
+/// lib.rs or main.rs beside the test file, finds none in tests/, and then neither reads nor
+/// writes tests/properties.proptest-regressions.
+fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "tests/properties.proptest-regressions",
+        ))),
+        ..ProptestConfig::default()
+    }
+}
+
+/// Default cases: 256 cases × 10..40 commands × 1..400 steps each ≈ 1.3·10⁶ generated steps.
+const MODEL_CASES: u32 = 256;
+
+#[test]
+fn state_stays_physical_and_the_ledger_closes() {
+    let cases = cases(MODEL_CASES);
+    let mut runner = proptest::test_runner::TestRunner::new(config(cases));
+    let strategy = (
+        params(),
+        1e-4..0.1f64,
         // Each command is held for a while so the vehicle gets up to speed and empties or
         // fills batteries, not just jitters at rest.
-        commands in prop::collection::vec((inputs(), 1usize..400), 10..40),
-    ) {
-        let mut state = State::new(&p);
-        let mut steps = 0usize;
-        for (inputs, hold) in &commands {
-            for _ in 0..*hold {
-                let out = model::step(&p, &mut state, inputs, dt);
-                steps += 1;
-                prop_assert!(state.speed_mps.is_finite() && state.speed_mps >= 0.0, "speed {}", state.speed_mps);
-                prop_assert!(state.distance_m.is_finite() && state.distance_m >= 0.0);
-                prop_assert!((0.0..=1.0).contains(&state.battery.soc), "soc {}", state.battery.soc);
-                prop_assert!(state.battery.filtered_current_a.is_finite());
-                prop_assert!(out.accelerator >= 0.0 && out.accelerator <= 1.0);
-                prop_assert!(out.brake >= 0.0 && out.brake <= 1.0);
-                prop_assert!(!(out.accelerator > 0.0 && out.brake > 0.0), "both pedals applied");
-                prop_assert!(out.battery.pack_voltage_v.is_finite() && out.battery.pack_current_a.is_finite());
-                prop_assert!(out.motor_torque_nm.is_finite());
-                let regen_shaft_w = -out.motor_shaft_power_w.min(0.0);
-                prop_assert!(regen_shaft_w <= p.brakes.max_regen_power_w * (1.0 + 1e-9) + 1e-9,
-                    "regen {} W above {} W", regen_shaft_w, p.brakes.max_regen_power_w);
-            }
-        }
-        let l = &state.ledger;
-        // Relative to the largest flow, so a run that nets to zero is still judged fairly.
-        let scale = [l.battery_j, l.auxiliary_j, l.traction_electrical_j, l.regen_recovered_j, l.friction_brake_j]
-            .iter().fold(1.0f64, |m, x| m.max(x.abs()));
-        let residual = (l.battery_j - l.accounted_j()).abs() / scale;
-        prop_assert!(residual < 1e-9, "ledger residual {residual:e} after {steps} steps");
+        prop::collection::vec((inputs(), 1usize..400), 10..40),
+    );
+    // Steps of the passing cases (shrinking reruns only happen after a failure).
+    let steps = std::cell::Cell::new(0u64);
+    let result = runner.run(&strategy, |(p, dt, commands)| {
+        steps.set(steps.get() + check_physical_run(&p, dt, &commands)?);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}\n{runner}");
+    }
+    println!(
+        "state_stays_physical_and_the_ledger_closes: {cases} cases, {} generated model steps",
+        steps.get()
+    );
+    if cases >= MODEL_CASES {
+        assert!(
+            steps.get() >= 1_000_000,
+            "only {} generated steps",
+            steps.get()
+        );
     }
 }
 
@@ -117,7 +201,7 @@ fn mutated(base: &'static str) -> impl Strategy<Value = Vec<u8>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(config(cases(2000)))]
 
     #[test]
     fn parameter_loader_never_panics(data in prop_oneof![mutated(Params::SAFARI_YAML), prop::collection::vec(any::<u8>(), 0..512)]) {
