@@ -13,7 +13,7 @@ for target in $(cargo fuzz list); do
     mkdir -p "fuzz/corpus/$target"
     echo "[fuzz] $target for $SECONDS_EACH s"
     cargo fuzz run "$target" "fuzz/corpus/$target" tests/invalid/params tests/invalid/cycles params cycles -- \
-        -max_total_time="$SECONDS_EACH" -max_len=8192 -timeout=5 2>&1 | grep -E '^(#[0-9]+ +DONE|INFO: .*corpus|==|SUMMARY|artifact)' || true
+        -max_total_time="$SECONDS_EACH" -max_len=8192 -timeout=5 2>&1 | grep -E '^(#[0-9]+[[:space:]]+DONE|Done [0-9]+ runs|INFO: .*corpus|==|SUMMARY|artifact)' || true
     if compgen -G "fuzz/artifacts/$target/*" >/dev/null; then
         echo "[fuzz] $target: crashes in fuzz/artifacts/$target" >&2
         exit 1

@@ -20,7 +20,7 @@ say "[nightly] $(date -u '+%Y-%m-%d %H:%M:%S UTC'): fuzz $FUZZ_SECONDS s per tar
 t0=$EPOCHREALTIME
 scripts/fuzz.sh "$FUZZ_SECONDS" 2>&1 | tee target/nightly/fuzz.log
 # libFuzzer's closing line per target: "#EXECS DONE cov: ... exec/s: ...".
-grep -E '^\[fuzz\] |^#[0-9]+ +DONE' target/nightly/fuzz.log | tee -a "$log"
+grep -E '^\[fuzz\] |^#[0-9]+[[:space:]]+DONE|^Done [0-9]+ runs' target/nightly/fuzz.log | tee -a "$log"
 
 export PROPTEST_CASES="$CASES"
 t1=$EPOCHREALTIME

@@ -31,8 +31,8 @@ NODE_QOS_DEPTH = 10
 # ... and in lockstep, where the graph runs as fast as plant and driver can (≈ 2 000 steps/s)
 # and the rclpy monitor cannot keep up (≈ 1 300 states/s here). RustDDS 0.15 blocks a reliable
 # publish for up to 100 ms when `depth` samples are unacknowledged and then drops the sample;
-# at depth 10 a lockstep soak stalled for good at step 270 592 (RELIABILITY.md), so the soak
-# gives the slow observer a window of 1000.
+# at depth 10 a lockstep soak stalled for good at step 270 592, and one at 1000 did at 124 388
+# (RELIABILITY.md, "Soak"): a window of 1000 gives the slow observer room, it does not cure it.
 LOCKSTEP_QOS_DEPTH = 1000
 
 
