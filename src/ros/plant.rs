@@ -190,11 +190,15 @@ pub struct PlantSummary {
     pub commands_received: u64,
     /// Wall clock only: the largest delay from a step's due instant to the loop taking it [ms].
     pub step_lag_max_ms: f64,
-    /// Wall clock only: steps taken in a catch-up (several due at once) beyond the first.
-    pub catch_up_steps: u64,
     /// Wall time from the first step to the last (s) (waiting for a driver to join is not
     /// counted).
     pub wall_time_s: f64,
+    /// `vehicle/state` messages sent (lockstep republishes included), so that a subscriber can
+    /// tell message loss from steps the plant never published.
+    pub states_published: u64,
+    /// Steps taken on the wall clock or `/clock` without a state of their own: a late wake-up
+    /// takes every due step and publishes only the last (0 when the loop kept real time).
+    pub steps_caught_up: u64,
 }
 
 struct Plant {
@@ -231,17 +235,11 @@ struct Plant {
     limit_log: LimitLog,
     /// `cmd/driver`, `cmd/accelerator` and `cmd/brake` messages read (valid or not).
     commands_received: u64,
-    lag: StepLag,
-}
-
-/// How late the wall-clock step loop runs behind its schedule: what a flood of commands or a
-/// loaded machine does to it.
-#[derive(Debug, Clone, Copy, Default)]
-struct StepLag {
-    /// Largest delay from a step's due instant to the loop taking it [ns].
-    max_ns: u64,
-    /// Steps taken in a catch-up (more than one due at once), beyond the first of each.
-    catch_up_steps: u64,
+    /// Largest delay from a wall-clock step's due instant to the loop taking it [ns]: what a
+    /// flood of commands or a loaded machine does to the loop.
+    step_lag_max_ns: u64,
+    states_published: u64,
+    steps_caught_up: u64,
 }
 
 impl Plant {
@@ -312,7 +310,9 @@ impl Plant {
             stepping: None,
             limit_log: LimitLog::default(),
             commands_received: 0,
-            lag: StepLag::default(),
+            step_lag_max_ns: 0,
+            states_published: 0,
+            steps_caught_up: 0,
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -452,7 +452,8 @@ impl Plant {
                 && self.cycle.as_ref().is_some_and(|c| c.finished(t)))
     }
 
-    fn publish(&self, node: &RosNode, pubs: &Publishers) {
+    fn publish(&mut self, node: &RosNode, pubs: &Publishers) {
+        self.states_published += 1;
         let stamp = self.ctx.stamp_ns;
         let (m, s, o) = (&*self.model, &self.state, &self.last);
         let float = |p: &Publisher<Float64>, data: f64| {
@@ -532,11 +533,12 @@ impl Plant {
             lockstep_stale_commands: self.lockstep_gate.stale,
             lockstep_future_commands: self.lockstep_gate.future,
             commands_received: self.commands_received,
-            step_lag_max_ms: self.lag.max_ns as f64 * 1e-6,
-            catch_up_steps: self.lag.catch_up_steps,
+            step_lag_max_ms: self.step_lag_max_ns as f64 * 1e-6,
             wall_time_s: self
                 .stepping
                 .map_or(0.0, |(first, last)| (last - first).as_secs_f64()),
+            states_published: self.states_published,
+            steps_caught_up: self.steps_caught_up,
         }
     }
 }
@@ -800,11 +802,12 @@ async fn run_real_time(
                     },
                 }
             } => {
-                plant.lag.max_ns = plant.lag.max_ns.max(plant_lag);
-                plant.lag.catch_up_steps += due.saturating_sub(1);
-                for _ in 0..due.min(MAX_CATCH_UP) {
+                plant.step_lag_max_ns = plant.step_lag_max_ns.max(plant_lag);
+                let taken = due.min(MAX_CATCH_UP);
+                for _ in 0..taken {
                     plant.step(node, None);
                 }
+                plant.steps_caught_up += taken.saturating_sub(1);
                 if due > 0 {
                     plant.publish(node, pubs);
                 }

@@ -361,7 +361,7 @@ def test_a_command_flood_does_not_delay_the_step_loop(bins, spawn, probe, venv_p
     print(f"without flood: {calm}")
     print(f"with flood:    {flood}")
     print(f"flooder: {sent_line}; plant read {summary['commands_received']} commands, "
-          f"step lag max {summary['step_lag_max_ms']:.1f} ms, {summary['catch_up_steps']} catch-up steps "
+          f"step lag max {summary['step_lag_max_ms']:.1f} ms, {summary['steps_caught_up']} steps caught up "
           f"over {summary['steps']} steps")
     sent, seconds = int(sent_line.split()[1]), float(sent_line.split()[3])
     # The premise: a flood of well over the plant's rate reached the plant (rclpy manages ≈ 10 kHz
@@ -395,7 +395,7 @@ def test_a_subscriber_that_freezes_then_dies_does_not_block_the_plant(bins, spaw
     summary = json.loads(summary_path.read_text())
     for phase, f in figures.items():
         print(f"{phase}: {f}")
-    print(f"plant: step lag max {summary['step_lag_max_ms']:.1f} ms, {summary['catch_up_steps']} catch-up steps "
+    print(f"plant: step lag max {summary['step_lag_max_ms']:.1f} ms, {summary['steps_caught_up']} steps caught up "
           f"over {summary['steps']} steps")
     for phase, f in figures.items():
         assert_kept_up(phase, f)
