@@ -156,6 +156,15 @@ impl RosNode {
             .map_err(|e| anyhow!("cannot create topic {full}: {e:?}"))
     }
 
+    /// What `publish` does, for publishers created from now on, when the reliable send window is
+    /// full (see `ros2_client::WhenFull`).
+    pub fn set_publish_when_full(&mut self, when_full: WhenFull) {
+        self.qos = self
+            .qos
+            .clone()
+            .reliability(Reliability::Reliable { when_full });
+    }
+
     pub fn publisher<M: Message + RosType>(&mut self, name: &str) -> anyhow::Result<Publisher<M>> {
         let qos = self.qos.clone();
         self.publisher_with::<M>(name, qos)

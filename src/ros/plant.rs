@@ -26,6 +26,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use futures::stream::BoxStream;
 use futures::StreamExt;
+use ros2_client::qos::WhenFull;
 use ros2_client::{MessageInfo, ParameterValue, Publisher, Subscription};
 use serde::Serialize;
 
@@ -199,6 +200,9 @@ pub struct PlantSummary {
     /// Steps taken on the wall clock or `/clock` without a state of their own: a late wake-up
     /// takes every due step and publishes only the last (0 when the loop kept real time).
     pub steps_caught_up: u64,
+    /// Messages the DDS writer refused (send window full: a reliable subscriber not keeping up).
+    /// Outside lockstep a refusal is immediate, so a slow subscriber never holds the step loop.
+    pub publishes_failed: u64,
 }
 
 struct Plant {
@@ -240,6 +244,7 @@ struct Plant {
     step_lag_max_ns: u64,
     states_published: u64,
     steps_caught_up: u64,
+    publishes_failed: u64,
 }
 
 impl Plant {
@@ -313,6 +318,7 @@ impl Plant {
             step_lag_max_ns: 0,
             states_published: 0,
             steps_caught_up: 0,
+            publishes_failed: 0,
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -456,33 +462,62 @@ impl Plant {
         self.states_published += 1;
         let stamp = self.ctx.stamp_ns;
         let (m, s, o) = (&*self.model, &self.state, &self.last);
-        let float = |p: &Publisher<Float64>, data: f64| {
-            if let Err(e) = p.publish(Float64 { data }) {
-                node.log(
-                    ros2_client::log::LogLevel::Debug,
-                    &format!("publish: {e:?}"),
-                );
+        let mut failed = 0u64;
+        let mut first_error = None;
+        let mut count = |result: Result<(), String>| {
+            if let Err(e) = result {
+                failed += 1;
+                first_error.get_or_insert(e);
             }
         };
         if let Some(clock) = &pubs.clock {
-            let _ = clock.publish(Clock {
-                clock: Time::from_ns(stamp),
-            });
+            count(
+                clock
+                    .publish(Clock {
+                        clock: Time::from_ns(stamp),
+                    })
+                    .map_err(refusal),
+            );
         }
-        let _ = pubs
-            .state
-            .publish(report::vehicle_state(m, s, o, &self.ctx, &self.frames.odom));
-        let _ = pubs.odom.publish(report::odometry(s, stamp, &self.frames));
+        count(
+            pubs.state
+                .publish(report::vehicle_state(m, s, o, &self.ctx, &self.frames.odom))
+                .map_err(refusal),
+        );
+        count(
+            pubs.odom
+                .publish(report::odometry(s, stamp, &self.frames))
+                .map_err(refusal),
+        );
         let v = report::scalars(s, o);
-        float(&pubs.speed, v.speed_mps);
-        float(&pubs.motor_torque, v.motor_torque_nm);
-        float(&pubs.motor_speed, v.motor_speed_radps);
-        float(&pubs.battery_voltage, v.battery_voltage_v);
-        float(&pubs.battery_current, v.battery_current_a);
-        float(&pubs.battery_soc, v.battery_soc);
-        let _ =
+        for (p, data) in [
+            (&pubs.speed, v.speed_mps),
+            (&pubs.motor_torque, v.motor_torque_nm),
+            (&pubs.motor_speed, v.motor_speed_radps),
+            (&pubs.battery_voltage, v.battery_voltage_v),
+            (&pubs.battery_current, v.battery_current_a),
+            (&pubs.battery_soc, v.battery_soc),
+        ] {
+            count(p.publish(Float64 { data }).map_err(refusal));
+        }
+        count(
             pubs.battery_state
-                .publish(report::battery_state(m, s, o, stamp, &self.frames.battery));
+                .publish(report::battery_state(m, s, o, stamp, &self.frames.battery))
+                .map_err(refusal),
+        );
+        if let Some(e) = first_error {
+            // Outside lockstep a full send window (a reliable subscriber that does not keep up)
+            // refuses the message at once instead of holding the step loop; say so once per
+            // thousand refusals.
+            if self.publishes_failed % 1000 == 0 {
+                node.warn(&format!(
+                    "publish refused ({e}): a reliable subscriber is not keeping up; \
+                     {} messages refused so far",
+                    self.publishes_failed + failed
+                ));
+            }
+            self.publishes_failed += failed;
+        }
     }
 
     fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
@@ -539,7 +574,16 @@ impl Plant {
                 .map_or(0.0, |(first, last)| (last - first).as_secs_f64()),
             states_published: self.states_published,
             steps_caught_up: self.steps_caught_up,
+            publishes_failed: self.publishes_failed,
         }
+    }
+}
+
+/// What a refused publish says (only formatted when one is refused).
+fn refusal<M>(e: ros2_client::WriteError<M>) -> String {
+    match e {
+        ros2_client::WriteError::WouldBlock { .. } => "send window full".to_string(),
+        other => format!("{other}"),
     }
 }
 
@@ -549,6 +593,11 @@ fn create_io(
     use_sim_time: bool,
 ) -> anyhow::Result<(Publishers, Subscriptions)> {
     let lockstep = plant.lockstep;
+    // In lockstep the driver needs every state, and nothing runs on the wall clock: wait for
+    // room as ros2-client does by default. Otherwise a full send window must not delay a step.
+    if !lockstep {
+        node.set_publish_when_full(WhenFull::Fail);
+    }
     let pubs = Publishers {
         state: node.publisher("vehicle/state")?,
         odom: node.publisher("odom")?,

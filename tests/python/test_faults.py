@@ -399,3 +399,40 @@ def test_a_subscriber_that_freezes_then_dies_does_not_block_the_plant(bins, spaw
           f"over {summary['steps']} steps")
     for phase, f in figures.items():
         assert_kept_up(phase, f)
+
+
+@pytest.mark.timeout(150)
+def test_a_frozen_reliable_subscriber_cannot_hold_the_step_loop_once_the_send_window_fills(
+    bins, spawn, venv_python, tmp_path
+):
+    """Regression: a reliable reader that stops acknowledging fills RustDDS's send window (8192
+    unacknowledged samples) and ros2-client's default publish then waits 100 ms for room on every
+    publish — holding the real-time step loop by 100 ms a tick. At 1 kHz, 12 s of a SIGSTOPped
+    rclpy subscriber fills the window of vehicle/state (before the reader's 20 s lease ends). The
+    plant must refuse those publishes at once, count and log them, and keep its schedule."""
+    summary_path = tmp_path / "plant.json"
+    plant = spawn(
+        [bins["vehicle_plant"], *ros_args("rate_hz:=1000.0", f"summary_file:={summary_path}")],
+        name="plant",
+        timeout=140,
+    )
+    listener = spawn_peer(spawn, venv_python, "subscribe", name="listener")
+    wait_for_line(listener, "receiving")
+    os.kill(listener.pid, signal.SIGSTOP)
+    time.sleep(12.0)
+    os.killpg(listener.pid, signal.SIGKILL)
+    listener.proc.wait(timeout=10)
+    plant.proc.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=10) == 0, plant.output()
+    summary = json.loads(summary_path.read_text())
+    print(f"plant: {summary['steps']} steps in {summary['wall_time_s']:.1f} s, "
+          f"{summary['publishes_failed']} publishes refused, step lag max {summary['step_lag_max_ms']:.1f} ms, "
+          f"{summary['steps_caught_up']} steps caught up")
+    # The case under test happened: the window filled (8192 states ≈ 8.2 s at 1 kHz).
+    assert summary["publishes_failed"] > 0, summary
+    assert "publish refused" in plant.output()
+    # Waiting 100 ms per publish would hold a tick ≥ 100 ms every tick from then on; a loaded
+    # 2-core machine was seen to delay a wake-up by up to ~190 ms once (test_a_command_flood…), so
+    # the bound is set well above that and well below what 3+ s of blocked ticks add up to.
+    assert summary["step_lag_max_ms"] < 500.0, summary
+    assert summary["steps_caught_up"] < 0.25 * summary["steps"], summary
