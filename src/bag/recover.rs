@@ -16,7 +16,7 @@ use mcap::read::{ChunkFlattener, Options};
 use mcap::records::{MessageHeader, Record};
 
 use super::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
-use super::writer::mcap_options;
+use super::writer::library;
 
 /// What recovery did to one file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -58,8 +58,14 @@ fn is_complete(bytes: &[u8]) -> bool {
 fn salvage(path: &Path, bytes: &[u8]) -> anyhow::Result<u64> {
     let temp = path.with_extension("mcap.recovering");
     let out = File::create(&temp).with_context(|| format!("{}: cannot create", temp.display()))?;
-    let mut writer =
-        mcap_options(mcap::WriteOptions::DEFAULT_CHUNK_SIZE).create(BufWriter::new(out))?;
+    // Recovery is rare and small: the `mcap` crate's writer, zstd level 1, profile `ros2`.
+    let mut writer = mcap::WriteOptions::new()
+        .profile("ros2")
+        .library(library())
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(1)
+        .compression_threads(0)
+        .create(BufWriter::new(out))?;
     // Old id -> id in the new file.
     let mut schemas: BTreeMap<u16, u16> = BTreeMap::new();
     let mut channels: BTreeMap<u16, u16> = BTreeMap::new();

@@ -6,16 +6,17 @@
 //! so a crash leaves a bag that opens with every finished split. [`BagWriter::flush`] closes the
 //! current chunk, bounding what a crash can take from the unfinished file to what came since
 //! (`bag recover` returns the rest). Dropping the writer finishes the bag.
+//!
+//! Speed: messages are encoded by hand ([`cdr::CdrEncode`]) straight into the open chunk of an
+//! [`McapFile`], which compresses and writes in a second thread (BENCHMARKS.md, bags).
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
-use serde::Serialize;
 
-use super::cdr;
+use super::cdr::{self, CdrEncode};
+use super::mcap_file::McapFile;
 use super::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
 use super::schema;
 use crate::ros::msgs::RosType;
@@ -30,13 +31,20 @@ pub struct WriterOptions {
     pub split_ns: Option<u64>,
     /// zstd chunk target size before compression [bytes].
     pub chunk_bytes: u64,
+    /// zstd level of the chunks: negative levels are zstd's fast modes.
+    pub zstd_level: i32,
 }
+
+/// The default zstd level, a fast mode (`zstd --fast=3`): on a WLTC bag it compresses ~1.5× as
+/// fast as level 1 for a ~7 % larger bag (BENCHMARKS.md, bags; benches/bag_overhead.py).
+pub const DEFAULT_ZSTD_LEVEL: i32 = -3;
 
 impl Default for WriterOptions {
     fn default() -> Self {
         Self {
             split_ns: None,
-            chunk_bytes: mcap::WriteOptions::DEFAULT_CHUNK_SIZE,
+            chunk_bytes: 1 << 20,
+            zstd_level: DEFAULT_ZSTD_LEVEL,
         }
     }
 }
@@ -47,7 +55,7 @@ struct Topic {
 }
 
 struct OpenFile {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: McapFile,
     /// Channel of each topic in this file, created on the topic's first message here.
     channels: Vec<Option<u16>>,
     summary: FileSummary,
@@ -60,7 +68,6 @@ pub struct BagWriter {
     topics: Vec<Topic>,
     current: Option<OpenFile>,
     finished: Vec<FileSummary>,
-    buf: Vec<u8>,
     done: bool,
 }
 
@@ -72,19 +79,9 @@ fn stem_of(dir: &Path) -> String {
         .unwrap_or_else(|| "bag".into())
 }
 
-/// How every MCAP file of a bag is written: profile `ros2` (rosbags refuses a file without it),
-/// zstd chunks, statistics and indexes on (rosbag2's reader needs the statistics record).
-pub(super) fn mcap_options(chunk_bytes: u64) -> mcap::WriteOptions {
-    mcap::WriteOptions::new()
-        .profile("ros2")
-        .library(format!("ev_plant {}", env!("CARGO_PKG_VERSION")))
-        .compression(Some(mcap::Compression::Zstd))
-        // zstd's fastest level, in the writing thread: the multithreaded encoder takes a lock
-        // per record (a third of the writing time in a profile), and higher levels cost more
-        // time than the bags gain in size.
-        .compression_level(1)
-        .compression_threads(0)
-        .chunk_size(Some(chunk_bytes))
+/// The library string in every MCAP header the project writes.
+pub(super) fn library() -> String {
+    format!("ev_plant {}", env!("CARGO_PKG_VERSION"))
 }
 
 pub fn file_name(stem: &str, index: usize) -> String {
@@ -118,7 +115,6 @@ impl BagWriter {
             topics: Vec::new(),
             current: None,
             finished: Vec::new(),
-            buf: Vec::with_capacity(1024),
             done: false,
         };
         // An empty but valid bag from the start, so even a writer killed before its first
@@ -174,19 +170,14 @@ impl BagWriter {
                 .map_or(0, |f| f.summary.message_count())
     }
 
-    /// Serialize `message` and write it at `time_ns` (log and publish time).
-    pub fn write<M: Serialize>(
+    /// Encode `message` as CDR and write it at `time_ns` (log and publish time).
+    pub fn write<M: CdrEncode>(
         &mut self,
         topic: TopicId,
         time_ns: u64,
         message: &M,
     ) -> anyhow::Result<()> {
-        let mut buf = std::mem::take(&mut self.buf);
-        let result = cdr::encode_into(&mut buf, message)
-            .map_err(anyhow::Error::from)
-            .and_then(|()| self.write_payload(topic, time_ns, &buf));
-        self.buf = buf;
-        result
+        self.write_with(topic, time_ns, |buf| cdr::encode_payload(buf, message))
     }
 
     /// Write an already encoded CDR payload (encapsulation header included).
@@ -195,6 +186,15 @@ impl BagWriter {
         topic: TopicId,
         time_ns: u64,
         payload: &[u8],
+    ) -> anyhow::Result<()> {
+        self.write_with(topic, time_ns, |buf| buf.extend_from_slice(payload))
+    }
+
+    fn write_with(
+        &mut self,
+        topic: TopicId,
+        time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
     ) -> anyhow::Result<()> {
         if self.done {
             bail!("the bag is already finished");
@@ -219,29 +219,20 @@ impl BagWriter {
                 let t = &self.topics[topic.0];
                 let schema_id =
                     file.writer
-                        .add_schema(&t.entry.type_name, "ros2msg", t.schema.as_bytes())?;
+                        .schema(&t.entry.type_name, "ros2msg", t.schema.as_bytes());
                 let metadata = BTreeMap::from([
                     ("offered_qos_profiles".to_string(), t.entry.qos_yaml.clone()),
                     ("topic_type_hash".to_string(), String::new()),
                 ]);
                 let id = file
                     .writer
-                    .add_channel(schema_id, &t.entry.name, "cdr", &metadata)?;
+                    .channel(schema_id, &t.entry.name, "cdr", &metadata);
                 file.channels[topic.0] = Some(id);
                 id
             }
         };
+        file.writer.message(channel, time_ns, encode)?;
         let s = &mut file.summary;
-        let sequence = s.counts[topic.0] as u32;
-        file.writer.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence,
-                log_time: time_ns,
-                publish_time: time_ns,
-            },
-            payload,
-        )?;
         if s.message_count() == 0 {
             s.start_ns = time_ns;
             s.end_ns = time_ns;
@@ -255,11 +246,12 @@ impl BagWriter {
 
     fn open_file(&mut self) -> anyhow::Result<()> {
         let name = file_name(&self.stem, self.finished.len());
-        let path = self.dir.join(&name);
-        let file =
-            File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
-        let writer = mcap_options(self.options.chunk_bytes)
-            .create(BufWriter::with_capacity(1 << 16, file))?;
+        let writer = McapFile::create(
+            &self.dir.join(&name),
+            &library(),
+            self.options.chunk_bytes,
+            self.options.zstd_level,
+        )?;
         self.current = Some(OpenFile {
             writer,
             channels: vec![None; self.topics.len()],
@@ -273,11 +265,8 @@ impl BagWriter {
     }
 
     fn finish_file(&mut self) -> anyhow::Result<()> {
-        if let Some(mut file) = self.current.take() {
+        if let Some(file) = self.current.take() {
             file.writer.finish()?;
-            let inner = file.writer.into_inner();
-            let handle = inner.into_inner().map_err(|e| e.into_error())?;
-            handle.sync_all()?;
             self.finished.push(file.summary);
         }
         Ok(())

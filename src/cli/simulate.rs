@@ -78,6 +78,14 @@ pub struct BagOutputArgs {
     /// Namespace of the topics in the bag (as `-r __ns:=` gives the plant).
     #[arg(long, default_value = "/", requires = "dir")]
     pub namespace: String,
+    /// zstd level of the bag's chunks (negative: zstd's fast modes; 1–19: smaller, slower).
+    #[arg(long = "bag-zstd-level", default_value_t = ev_plant::bag::writer::DEFAULT_ZSTD_LEVEL,
+          allow_negative_numbers = true, requires = "dir")]
+    pub zstd_level: i32,
+    /// Start a new file of the bag every N seconds of simulated time; metadata.yaml then lists
+    /// each finished file, so a crash loses at most the current one.
+    #[arg(long = "bag-split-seconds", value_name = "N", requires = "dir")]
+    pub split_seconds: Option<f64>,
 }
 
 /// `simulate` options beyond the paper: overlays, routes, the battery comparison.
@@ -302,7 +310,18 @@ impl OfflineBag {
         ])?
         .namespace
         .unwrap_or_else(|| "/".into());
-        let mut writer = BagWriter::create(dir, WriterOptions::default())?;
+        let split_ns = match args.split_seconds {
+            Some(s) if !(s > 0.0 && s.is_finite()) => {
+                anyhow::bail!("--bag-split-seconds {s}: must be a positive number of seconds")
+            }
+            s => s.map(|s| (s * 1e9).round() as u64),
+        };
+        let options = WriterOptions {
+            split_ns,
+            zstd_level: args.zstd_level,
+            ..WriterOptions::default()
+        };
+        let mut writer = BagWriter::create(dir, options)?;
         let topics = PlantTopics::add(&mut writer, &namespace, default_frames())?;
         let state = State::new(params);
         let rest = report::outputs_at_rest(params, &state);
