@@ -69,6 +69,10 @@ pub struct BagWriter {
     current: Option<OpenFile>,
     finished: Vec<FileSummary>,
     done: bool,
+    /// A write failed (full disk): the open file is left as it is, unlisted.
+    failed: bool,
+    /// Files listed by the metadata.yaml on disk.
+    listed: usize,
 }
 
 /// The file name stem rosbag2 uses: the directory's name.
@@ -108,7 +112,7 @@ impl BagWriter {
         if options.split_ns == Some(0) {
             bail!("the split period must be positive");
         }
-        let writer = Self {
+        let mut writer = Self {
             dir: dir.to_path_buf(),
             stem: stem_of(dir),
             options,
@@ -116,10 +120,12 @@ impl BagWriter {
             current: None,
             finished: Vec::new(),
             done: false,
+            failed: false,
+            listed: 0,
         };
         // An empty but valid bag from the start, so even a writer killed before its first
         // split leaves a directory that readers open.
-        writer.write_metadata(&[])?;
+        writer.write_metadata()?;
         Ok(writer)
     }
 
@@ -196,9 +202,34 @@ impl BagWriter {
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> anyhow::Result<()> {
-        if self.done {
-            bail!("the bag is already finished");
+        if self.done || self.failed {
+            bail!("{}: the bag is already finished", self.dir.display());
         }
+        let result = self.write_unchecked(topic, time_ns, encode);
+        result.map_err(|e| self.fail(e))
+    }
+
+    /// After a failed write (typically a full disk) the bag stops: metadata.yaml keeps listing
+    /// the finished files, and the error says so.
+    fn fail(&mut self, e: anyhow::Error) -> anyhow::Error {
+        self.failed = true;
+        let listed = &self.finished[..self.listed];
+        let messages: u64 = listed.iter().map(FileSummary::message_count).sum();
+        e.context(format!(
+            "bag {}: stopped; metadata.yaml lists its {} finished file(s) with {messages} messages \
+             (`ev_plant bag recover {}` salvages what the unfinished file holds)",
+            self.dir.display(),
+            listed.len(),
+            self.dir.display()
+        ))
+    }
+
+    fn write_unchecked(
+        &mut self,
+        topic: TopicId,
+        time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> anyhow::Result<()> {
         let due_split = match (&self.current, self.options.split_ns) {
             (Some(file), Some(split)) if file.summary.message_count() > 0 => {
                 time_ns.saturating_sub(file.summary.start_ns) >= split
@@ -207,7 +238,7 @@ impl BagWriter {
         };
         if due_split {
             self.finish_file()?;
-            self.write_metadata(&self.finished)?;
+            self.write_metadata()?;
         }
         if self.current.is_none() {
             self.open_file()?;
@@ -272,18 +303,29 @@ impl BagWriter {
         Ok(())
     }
 
-    fn write_metadata(&self, files: &[FileSummary]) -> anyhow::Result<()> {
+    /// Rewrite metadata.yaml (atomically) listing the finished files.
+    fn write_metadata(&mut self) -> anyhow::Result<()> {
         let entries: Vec<TopicEntry> = self.topics.iter().map(|t| t.entry.clone()).collect();
-        BagInfo::new(&entries, files)
+        BagInfo::new(&entries, &self.finished)
             .write(&self.dir)
-            .with_context(|| format!("{}: cannot write metadata.yaml", self.dir.display()))
+            .with_context(|| format!("{}: cannot write metadata.yaml", self.dir.display()))?;
+        self.listed = self.finished.len();
+        Ok(())
     }
 
     /// Close the current chunk and push it to the file: what a crash can lose from now on is
     /// only what is written after this call.
     pub fn flush(&mut self) -> anyhow::Result<()> {
+        if self.failed {
+            bail!(
+                "{}: the bag stopped after a failed write",
+                self.dir.display()
+            );
+        }
         if let Some(file) = &mut self.current {
-            file.writer.flush()?;
+            if let Err(e) = file.writer.flush() {
+                return Err(self.fail(e));
+            }
         }
         Ok(())
     }
@@ -294,16 +336,25 @@ impl BagWriter {
     }
 
     fn finish_inner(&mut self) -> anyhow::Result<BagInfo> {
+        if self.failed {
+            bail!(
+                "{}: the bag stopped after a failed write",
+                self.dir.display()
+            );
+        }
         self.done = true;
-        self.finish_file()?;
-        self.write_metadata(&self.finished)?;
+        if let Err(e) = self.finish_file() {
+            return Err(self.fail(e));
+        }
+        self.write_metadata()?;
         BagInfo::read(&self.dir)
     }
 }
 
 impl Drop for BagWriter {
     fn drop(&mut self) {
-        if !self.done {
+        // After a failure the error has been reported; the bag stays as metadata.yaml lists it.
+        if !self.done && !self.failed {
             if let Err(e) = self.finish_inner() {
                 eprintln!("error: {}: finishing the bag: {e:#}", self.dir.display());
             }

@@ -2,6 +2,8 @@
 
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -213,8 +215,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 }
             }
             if let (Some(bag), None) = (bag.as_mut(), &bag_error) {
-                if let Err(e) = bag.step(&params, record) {
-                    bag_error = Some(e);
+                if bag.stop.seen().is_none() {
+                    if let Err(e) = bag.step(&params, record) {
+                        bag_error = Some(e);
+                    }
                 }
             }
         })?
@@ -223,7 +227,16 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return Err(e);
     }
     if let Some(bag) = bag {
-        bag.writer.finish()?;
+        let last_s = bag.last_stamp_ns as f64 * 1e-9;
+        let signal = bag.stop.seen();
+        let info = bag.writer.finish()?;
+        if let Some(signal) = signal {
+            anyhow::bail!(
+                "stopped by {signal}: the bag {} is finished with {} messages up to t = {last_s} s",
+                args.bag.dir.as_ref().expect("a bag").display(),
+                info.message_count
+            );
+        }
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
     bar.finish();
@@ -281,6 +294,9 @@ struct OfflineBag {
     topics: PlantTopics,
     every: u64,
     dt_ns: u64,
+    last_stamp_ns: u64,
+    /// Ctrl-C and SIGTERM stop the bag at a whole step and finish it (nothing written is lost).
+    stop: StopSignals,
 }
 
 impl OfflineBag {
@@ -332,12 +348,15 @@ impl OfflineBag {
                 .0,
             ..StepContext::default()
         };
+        let stop = StopSignals::watch()?;
         topics.write_step(&mut writer, params, &state, &rest, &ctx)?;
         Ok(Self {
             writer,
             topics,
             every,
             dt_ns: sim::step_ns(dt_s),
+            last_stamp_ns: 0,
+            stop,
         })
     }
 
@@ -353,7 +372,70 @@ impl OfflineBag {
             ..StepContext::default()
         };
         self.topics
-            .write_step(&mut self.writer, params, r.state, r.outputs, &ctx)
+            .write_step(&mut self.writer, params, r.state, r.outputs, &ctx)?;
+        self.last_stamp_ns = ctx.stamp_ns;
+        Ok(())
+    }
+}
+
+/// SIGINT and SIGTERM caught by a small thread (tokio's handlers, as the nodes use), so the
+/// simulation loop only reads a flag between steps.
+struct StopSignals(Arc<AtomicU8>);
+
+const SIGNAL_NAMES: [&str; 3] = ["", "SIGINT", "SIGTERM"];
+
+impl StopSignals {
+    /// Returns once the handlers are in place: a signal from then on stops the bag cleanly.
+    fn watch() -> Result<Self> {
+        use tokio::signal::unix::{signal, SignalKind};
+        let seen = Arc::new(AtomicU8::new(0));
+        let flag = Arc::clone(&seen);
+        let (ready, installed) = std::sync::mpsc::channel();
+        std::thread::Builder::new()
+            .name("signals".into())
+            .spawn(move || {
+                let runtime = tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build();
+                let Ok(runtime) = runtime else {
+                    let _ = ready.send(false);
+                    return;
+                };
+                runtime.block_on(async move {
+                    let (Ok(mut int), Ok(mut term)) = (
+                        signal(SignalKind::interrupt()),
+                        signal(SignalKind::terminate()),
+                    ) else {
+                        let _ = ready.send(false);
+                        return;
+                    };
+                    let _ = ready.send(true);
+                    let which = tokio::select! {
+                        _ = int.recv() => 1,
+                        _ = term.recv() => 2,
+                    };
+                    flag.store(which, Ordering::SeqCst);
+                    // Later signals are caught too (and ignored): the bag is being finished.
+                    loop {
+                        tokio::select! {
+                            _ = int.recv() => {}
+                            _ = term.recv() => {}
+                        }
+                    }
+                });
+            })
+            .context("cannot start the signal thread")?;
+        if installed.recv() != Ok(true) {
+            anyhow::bail!("cannot install the SIGINT/SIGTERM handlers");
+        }
+        Ok(Self(seen))
+    }
+
+    fn seen(&self) -> Option<&'static str> {
+        match self.0.load(Ordering::Relaxed) {
+            0 => None,
+            n => Some(SIGNAL_NAMES[n as usize]),
+        }
     }
 }
 
