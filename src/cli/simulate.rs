@@ -232,7 +232,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         let info = bag.writer.finish()?;
         if let Some(signal) = signal {
             anyhow::bail!(
-                "stopped by {signal}: the bag {} is finished with {} messages up to t = {last_s} s",
+                "stopped by {signal}: the bag {} is finished with {} messages up to t = {last_s:.3} s",
                 args.bag.dir.as_ref().expect("a bag").display(),
                 info.message_count
             );

@@ -152,6 +152,153 @@ def test_simulate_refuses_bad_bag_rates_and_existing_dirs(bins, spawn, tmp_path)
         assert needle in child.stderr(), child.stderr()
 
 
+# --- offline bags under faults (issue 8): signals, SIGKILL, a full disk ----------------------------
+
+STEP_NS = 10_000_000  # dt = 10 ms, bag at 100 Hz: one message per topic and step
+SPLIT_STEPS = 6000  # --bag-split-seconds 60
+
+
+def listed_files(bag: Path) -> list[str]:
+    """The files metadata.yaml lists now (it is rewritten atomically, so it is never half there)."""
+    from ruamel.yaml import YAML
+
+    try:
+        info = YAML(typ="safe").load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    except FileNotFoundError:
+        return []
+    return info["relative_file_paths"]
+
+
+def start_long_bag_run(spawn, bins, bag: Path, *extra, **popen_kw):
+    """`simulate --until-empty` (5311 s, 531 k steps, ~2–5 s with the bag) split every 60 s."""
+    return spawn([bins["ev_plant"], "simulate", "--until-empty", "--bag", bag, "--bag-split-seconds", "60",
+                  *extra, "-q"], name="simulate", timeout=120, **popen_kw)
+
+
+def assert_whole_steps_from_zero(messages) -> int:
+    """Every topic holds steps 0..n-1 with their stamps and nothing else; returns n."""
+    counts = {topic: len(m) for topic, m in messages.items()}
+    assert set(counts) == set(PLANT_TOPICS) and len(set(counts.values())) == 1, counts
+    n = counts["/clock"]
+    assert [t for t, _, _ in messages["/vehicle/state"]] == [k * STEP_NS for k in range(n)]
+    assert [m.step for _, m, _ in messages["/vehicle/state"]] == list(range(n))
+    return n
+
+
+def assert_prefix_per_topic(messages) -> dict[str, int]:
+    """Each topic holds the stamps 0, 10 ms, … without a gap (a salvaged file may end inside a
+    step, so the counts may differ by one); returns the counts."""
+    counts = {}
+    for topic, m in messages.items():
+        assert [t for t, _, _ in m] == [k * STEP_NS for k in range(len(m))], topic
+        counts[topic] = len(m)
+    assert max(counts.values()) - min(counts.values()) <= 1, counts
+    return counts
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_simulate_bag_signal_finishes_every_step_written(bins, spawn, tmp_path, sig):
+    bag = tmp_path / "stopped"
+    run = start_long_bag_run(spawn, bins, bag)
+    wait_until(lambda: len(listed_files(bag)) >= 2 or run.proc.poll() is not None, 60, "two finished splits")
+    run.proc.send_signal(sig)
+    assert run.wait(60) != 0, run.output()
+    err = run.stderr()
+    assert f"stopped by {sig.name}: the bag {bag} is finished with " in err, err
+    n = assert_whole_steps_from_zero(read_bag(bag)[0])
+    assert f"finished with {10 * n} messages up to t = {(n - 1) * STEP_NS / 1e9:.3f} s" in err, (n, err)
+    assert n > 2 * SPLIT_STEPS and n < 531_131  # stopped mid-run, after the splits seen
+    assert metadata_counts(bag) == {t: n for t in PLANT_TOPICS}
+    # Every file, the last one included, is finished and listed.
+    assert sorted(listed_files(bag)) == sorted(p.name for p in bag.glob("*.mcap"))
+
+
+def test_simulate_bag_sigkill_keeps_finished_splits_and_recover_returns_the_rest(bins, spawn, tmp_path):
+    bag = tmp_path / "killed"
+    run = start_long_bag_run(spawn, bins, bag)
+    wait_until(lambda: len(listed_files(bag)) >= 3 or run.proc.poll() is not None, 60, "three finished splits")
+    os.killpg(run.pid, signal.SIGKILL)
+    run.proc.wait(10)
+    listed = listed_files(bag)
+    on_disk = sorted(p.name for p in bag.glob("*.mcap"))
+    # The open split is on disk too, unless the kill came between finishing one and starting the next.
+    assert len(listed) >= 3 and len(on_disk) - len(listed) in (0, 1), (listed, on_disk)
+
+    # As it is: the finished splits, 6000 whole steps each, and metadata.yaml agrees.
+    before = assert_whole_steps_from_zero(read_bag(bag)[0])
+    assert before == SPLIT_STEPS * len(listed)
+    assert metadata_counts(bag) == {t: before for t in PLANT_TOPICS}
+
+    info = spawn([bins["ev_plant"], "bag", "recover", bag], name="recover")
+    assert info.wait() == 0, info.output()
+    after = assert_prefix_per_topic(read_bag(bag)[0])
+    # The unfinished split gives back what its complete chunks held; at most that split is lost.
+    assert min(after.values()) >= before and max(after.values()) <= before + SPLIT_STEPS, (before, after)
+    assert metadata_counts(bag) == after
+    print(f"SIGKILL: {before} steps in {len(listed)} finished splits, {min(after.values())} after recover")
+
+
+def mount_tmpfs(path: Path, size: str) -> None:
+    """A small tmpfs inside the test's private mount namespace (scripts/in_netns.sh makes one)."""
+    import subprocess
+
+    path.mkdir()
+    result = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                            capture_output=True, text=True)
+    if result.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
+
+
+def test_simulate_bag_on_a_full_disk_says_so_and_keeps_the_finished_splits(bins, spawn, tmp_path):
+    import subprocess
+
+    disk = tmp_path / "disk"
+    mount_tmpfs(disk, "8m")  # ~3.5 splits of 60 s (2.3 MB each)
+    try:
+        bag = disk / "full"
+        run = spawn([bins["ev_plant"], "simulate", "--bag", bag, "--bag-split-seconds", "60", "-q"], name="full")
+        assert run.wait(120) != 0
+        err = run.stderr()
+        listed = listed_files(bag)
+        assert len(listed) >= 1, (listed, err)
+        last = bag / f"full_{len(listed)}.mcap"
+        assert f"bag {bag}: stopped; metadata.yaml lists its {len(listed)} finished file(s)" in err, err
+        assert f"{last}: writing failed: No space left on device" in err, err
+        n = assert_whole_steps_from_zero(read_bag(bag)[0])
+        assert n == SPLIT_STEPS * len(listed)
+        assert metadata_counts(bag) == {t: n for t in PLANT_TOPICS}
+        print(f"full disk (8 MiB tmpfs): {len(listed)} finished splits, {n} steps readable")
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+
+
+def limit_file_size(limit_bytes: int):
+    """For preexec_fn: RLIMIT_FSIZE, and SIGXFSZ ignored so that write() fails with EFBIG."""
+    import resource
+
+    def apply():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+    return apply
+
+
+def test_simulate_bag_past_the_file_size_limit_fails_clearly_and_recovers(bins, spawn, tmp_path):
+    bag = tmp_path / "limited"
+    run = spawn([bins["ev_plant"], "simulate", "--bag", bag, "-q"], name="limited",
+                preexec_fn=limit_file_size(4 << 20))
+    assert run.wait(120) != 0
+    err = run.stderr()
+    assert f"{bag / 'limited_0.mcap'}: writing failed: File too large" in err, err
+    assert "metadata.yaml lists its 0 finished file(s) with 0 messages" in err, err
+    assert read_bag(bag)[0] == {}  # opens: one unfinished file, not listed
+    info = spawn([bins["ev_plant"], "bag", "recover", bag], name="recover")
+    assert info.wait() == 0, info.output()
+    counts = assert_prefix_per_topic(read_bag(bag)[0])
+    assert min(counts.values()) > 1000, counts  # most of the 4 MiB held complete chunks
+    print(f"RLIMIT_FSIZE 4 MiB: {min(counts.values())} steps recovered")
+
+
 # --- replay as input ----------------------------------------------------------------------------
 
 
@@ -225,8 +372,8 @@ def test_drive_cycle_replays_a_bag_into_the_graph(bins, spawn, probe, tmp_path):
 # --- the recorder, live ---------------------------------------------------------------------------
 
 
-def start_recorder(spawn, bins, bag, *args, timeout=60.0):
-    recorder = spawn([bins["ev_plant"], "record", bag, *args], name="record", timeout=timeout)
+def start_recorder(spawn, bins, bag, *args, timeout=60.0, **popen_kw):
+    recorder = spawn([bins["ev_plant"], "record", bag, *args], name="record", timeout=timeout, **popen_kw)
     wait_until(lambda: "recording " in recorder.stderr(), 20, "the recorder to start")
     return recorder
 
@@ -292,6 +439,25 @@ def test_recorder_sigkill_keeps_finished_splits_and_recover_returns_the_rest(bin
     values = [m.data for _, m, _ in after["/reference_speed"]]
     # Everything: the last flush happened after the last message.
     assert values == [float(k) for k in range(len(sent))], (len(values), len(sent))
+
+
+@pytest.mark.dds
+def test_recorder_past_the_file_size_limit_fails_clearly_and_recovers(bins, spawn, probe, tmp_path):
+    """A full disk for the recorder (RLIMIT_FSIZE 16 KiB): it stops with an error naming the file
+    and the reason at the first flush that does not fit; what reached the file is recovered."""
+    bag = tmp_path / "limited"
+    recorder = start_recorder(spawn, bins, bag, "--topics", "reference_speed", "--flush-seconds", "0.2",
+                              preexec_fn=limit_file_size(16 << 10))
+    publish_numbered(probe, "/reference_speed", 4000, 1000.0)
+    assert recorder.wait(30) != 0, recorder.output()
+    err = recorder.stderr()
+    assert f"{bag / 'limited_0.mcap'}: writing failed: File too large" in err, err
+    assert read_bag(bag)[0] == {}  # opens; the unfinished file is not listed
+    info = spawn([bins["ev_plant"], "bag", "recover", bag], name="recover")
+    assert info.wait() == 0, info.output()
+    values = [m.data for _, m, _ in read_bag(bag)[0]["/reference_speed"]]
+    assert len(values) > 100 and values == [float(k) for k in range(len(values))]
+    print(f"recorder, RLIMIT_FSIZE 16 KiB: {len(values)} of 4000 messages recovered")
 
 
 def record_lockstep_closed_loop(spawn, bins, segment: Path, bag: Path, topics=("vehicle/state", "/clock")):
