@@ -90,6 +90,10 @@ def main() -> int:
     ap.add_argument("--levels", type=int, nargs="*", default=[1, -1, -5])
     ap.add_argument("--update", type=Path)
     args = ap.parse_args()
+    if shutil.which("zstd") is None:
+        sys.exit("bag_overhead.py needs the zstd CLI for the floors (apt-get install zstd)")
+    zstd_version = subprocess.run(["zstd", "--version"], capture_output=True, text=True).stdout
+    zstd_version = re.search(r"v[\d.]+", zstd_version).group(0)
     base = [args.bin, "simulate", "--cycle", "wltc_class3b", "-q"]
     tmp = Path(tempfile.mkdtemp(prefix="bag_overhead."))
     configs = {"plain": [], "bag": ["--bag", "{dir}"], "bag_10hz": ["--bag", "{dir}", "--bag-rate-hz", "10"]}
@@ -112,12 +116,13 @@ def main() -> int:
         subprocess.run(["zstd", "-d", "-q", "-f", str(tmp / "frames.zst"), "-o", str(tmp / "raw.bin")], check=True)
         raw = (tmp / "raw.bin").read_bytes()
         assert len(raw) == raw_bytes
-        copies, target = [], bytearray(len(raw))  # memory touched once: a warm memcpy
-        for _ in range(5):
+        copies, target = [], memoryview(bytearray(len(raw)))
+        for _ in range(6):  # the first touches the pages; a floor is the best of the warm ones
             t0 = time.perf_counter()
             target[:] = raw
             copies.append(time.perf_counter() - t0)
-        zstd_mbps = {level: zstd_bench(tmp / "raw.bin", level) for level in [-3, *args.levels]}
+        del target
+        zstd_mbps = {level: zstd_bench(tmp / "raw.bin", level) for level in dict.fromkeys([-3, *args.levels])}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -145,13 +150,13 @@ def main() -> int:
             f"| {label} | {m['run_s']:.3f} | {m['wall_s']:.3f} | {m['cpu_s']:.3f} | "
             f"{m['run_s'] / plain['run_s']:.0f}× | {size} |"
         )
-    copy_s = statistics.median(copies)
+    copy_s = min(copies[1:])
     lines += [
         "",
         f"Floors, on the {messages} messages of the default bag: {raw_bytes / 1e6:.0f} MB of MCAP records "
         f"before compression ({raw_bytes / messages:.0f} B a message with its 31-byte record header); "
         f"copying them once takes {copy_s * 1e3:.0f} ms (memcpy, {raw_bytes / copy_s / 1e9:.1f} GB/s); the zstd "
-        "CLI (one thread, 1 MiB blocks) compresses them at "
+        f"CLI ({zstd_version}, one thread, 1 MiB blocks) compresses them at "
         + ", ".join(f"{mbps:.0f} MB/s at level {lv} ({raw_bytes / mbps / 1e6:.2f} s)" for lv, mbps in zstd_mbps.items())
         + ". The plain run takes "
         f"{plain['run_s'] * 1e3:.0f} ms, so 2× would leave {plain['run_s'] * 1e3:.0f} ms for the bag: "

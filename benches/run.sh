@@ -6,6 +6,8 @@
 #   offline  `ev_plant simulate` on WLTC 3b at dt = 10 ms and 1 ms (wall_time_s of --json, i.e.
 #            the run without process start-up) vs FASTSim 3.1.0 at its 1 s step and vs a plain
 #            Python loop of the same model; criterion's step and whole-cycle figures; peak RSS.
+#   bags     what `simulate --bag` costs (benches/bag_overhead.py; its table goes into
+#            benches/sections/bags.md, which report.py appends)
 #   online   the ROS figures (jitter, latency, lockstep, CPU) vs a plain rclpy plant, and the
 #            fleet of N plants in one process — inside scripts/in_netns.sh (loopback only).
 # Rounds are interleaved (ours, then each peer, N times) so that load from other processes on
@@ -124,6 +126,10 @@ if [[ "${BENCH_CRITERION:-1}" != 0 ]]; then
         record criterion "{\"id\": \"$id\", \"estimates\": $(cat "$est"), \"benchmark\": $(cat "${est%estimates.json}benchmark.json")}"
     done
 fi
+stage "offline: the cost of writing a bag (benches/bag_overhead.py -> benches/sections/bags.md)"
+cmd "python3 benches/bag_overhead.py --bin $BIN/ev_plant --runs $RUNS --update benches/sections/bags.md"
+python3 benches/bag_overhead.py --bin "$BIN/ev_plant" --runs "$RUNS" --update benches/sections/bags.md \
+    > "$OUT/bag_overhead.md" 2> "$OUT/bag_overhead.json"
 record load "{\"when\": \"after offline\", \"loadavg\": \"$(load)\"}"
 
 # --- online --------------------------------------------------------------------------------------

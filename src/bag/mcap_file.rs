@@ -569,10 +569,12 @@ mod tests {
             })
             .collect();
         assert_eq!(values, (0..300).collect::<Vec<_>>());
-        let mut options = mcap::sans_io::LinearReaderOptions::default();
-        options.validate_data_section_crc = true;
-        options.validate_summary_section_crc = true;
-        options.validate_chunk_crcs = true;
+        let options = mcap::sans_io::LinearReaderOptions {
+            validate_data_section_crc: true,
+            validate_summary_section_crc: true,
+            validate_chunk_crcs: true,
+            ..Default::default()
+        };
         let mut reader = mcap::sans_io::LinearReader::new_with_options(options);
         let mut remaining: &[u8] = &bytes;
         let mut records = 0;

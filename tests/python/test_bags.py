@@ -211,6 +211,7 @@ def test_simulate_bag_signal_finishes_every_step_written(bins, spawn, tmp_path, 
     assert metadata_counts(bag) == {t: n for t in PLANT_TOPICS}
     # Every file, the last one included, is finished and listed.
     assert sorted(listed_files(bag)) == sorted(p.name for p in bag.glob("*.mcap"))
+    print(f"{sig.name}: {n} whole steps in {len(listed_files(bag))} files, all readable")
 
 
 def test_simulate_bag_sigkill_keeps_finished_splits_and_recover_returns_the_rest(bins, spawn, tmp_path):
