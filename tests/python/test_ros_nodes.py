@@ -10,6 +10,7 @@ import math
 import os
 import signal
 import time
+from pathlib import Path
 
 import pytest
 
@@ -634,14 +635,23 @@ def test_examples_and_fleet_script(bins, spawn, venv_python, probe):
                    name="follow", timeout=30)
     assert follow.wait() == 0, follow.output()
     assert "worst speed error" in follow.stdout()
-    # The fleet script stops its plants by PID when it is stopped.
+    # The fleet script stops its plants by PID when it is stopped. Asked of the processes, not of
+    # the graph: a participant that exits leaves rclpy's graph on its last SPDP message, and when
+    # that datagram is lost only at the end of its 50 s lease (RustDDS: 5 × its 10 s period).
+    plants = [int(pid) for pid in Path(f"/proc/{fleet.pid}/task/{fleet.pid}/children").read_text().split()]
+    assert len(plants) == 2, plants
     fleet.proc.send_signal(signal.SIGTERM)
     assert fleet.wait(timeout=15) in (0, 143), fleet.output()
-    wait_until(
-        lambda: not any(ns in ("/car1", "/car2") for _, ns in probe.node.get_node_names_and_namespaces()),
-        10,
-        "the fleet to leave the graph",
-    )
+    wait_until(lambda: not any(process_alive(pid) for pid in plants), 10, f"the fleet's plants {plants} to exit")
+
+
+def process_alive(pid: int) -> bool:
+    """Running (not gone, not a zombie waiting to be reaped)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 # --- time -----------------------------------------------------------------------------------------
