@@ -1,7 +1,12 @@
 //! Issue 9, beyond the paper: efficiency maps, the equivalent-circuit battery, routes.
 
+mod common {
+    pub mod run;
+}
+
+use common::run::ev_plant;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use ev_plant::config;
 use ev_plant::cycle::Cycle;
@@ -27,13 +32,6 @@ fn run_all(params: &Params, cycle: &Cycle, dt_s: f64) -> (Vec<Outputs>, Summary)
     };
     let summary = sim::run(params, cycle, &options, |r| outputs.push(*r.outputs)).unwrap();
     (outputs, summary)
-}
-
-fn ev_plant(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ev_plant"))
-        .args(args)
-        .output()
-        .expect("runs")
 }
 
 /// A bad input: exit non-zero, and an error naming every needle.

@@ -1,18 +1,12 @@
 //! The `ev_plant` command as a user runs it: output files, determinism, and bad input.
 
+mod common {
+    pub mod run;
+}
+
+use common::run::{ev_plant, stderr};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ev_plant(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ev_plant"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn safari_text() -> String {
     std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/params/safari.yaml")).unwrap()

@@ -1,13 +1,10 @@
 //! `ev_plant compare --measured BAG`: a recorded drive (a bag's vehicle/state) as measured data.
 
-use std::process::Command;
-
-fn ev_plant(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ev_plant"))
-        .args(args)
-        .output()
-        .expect("runs")
+mod common {
+    pub mod run;
 }
+
+use common::run::ev_plant;
 
 fn compare_bag(record_overrides: &[&str]) -> serde_json::Value {
     let dir = tempfile::tempdir().unwrap();

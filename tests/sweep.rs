@@ -1,8 +1,14 @@
 //! `ev_plant sweep`: points equal single runs whatever the threads, shards merge into the
 //! single run, objectives answer clearly, bad ranges are refused.
 
+mod common {
+    pub mod run;
+}
+
+use common::run::{ev_plant, stderr, stdout};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use ev_plant::config;
 use ev_plant::cycle::Cycle;
@@ -10,21 +16,6 @@ use ev_plant::sim::{self, RunOptions};
 use ev_plant::study::grid::{parse_axis, Grid, Shard};
 use ev_plant::study::sweep::{self, SweepSpec};
 use serde_json::Value;
-
-fn ev_plant(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ev_plant"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// A 70 s cycle with two launches: short enough for many runs, long enough to bind limits.
 fn short_cycle(dir: &Path) -> PathBuf {
