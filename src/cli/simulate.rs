@@ -2,8 +2,7 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU8, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -16,6 +15,7 @@ use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::performance::{PerformanceSummary, DEFAULT_DRIVEN_AXLE_SHARE};
 use ev_plant::model::{Params, State};
 use ev_plant::output::{write_file, AtomicFile};
+use ev_plant::ros::node::shutdown_signal;
 use ev_plant::ros::report::{self, StepContext};
 use ev_plant::route::Route;
 use ev_plant::sim::{self, Record, RunOptions, Summary};
@@ -382,49 +382,39 @@ impl OfflineBag {
     }
 }
 
-/// SIGINT and SIGTERM caught by a small thread (tokio's handlers, as the nodes use), so the
-/// simulation loop only reads a flag between steps.
-struct StopSignals(Arc<AtomicU8>);
-
-const SIGNAL_NAMES: [&str; 3] = ["", "SIGINT", "SIGTERM"];
+/// SIGINT and SIGTERM caught by a small thread (the nodes' `shutdown_signal` on its own tokio
+/// runtime), so the simulation loop only reads a flag between steps.
+struct StopSignals(Arc<OnceLock<&'static str>>);
 
 impl StopSignals {
     /// Returns once the handlers are in place: a signal from then on stops the bag cleanly.
     fn watch() -> Result<Self> {
-        use tokio::signal::unix::{signal, SignalKind};
-        let seen = Arc::new(AtomicU8::new(0));
+        let seen = Arc::new(OnceLock::new());
         let flag = Arc::clone(&seen);
         let (ready, installed) = std::sync::mpsc::channel();
         std::thread::Builder::new()
             .name("signals".into())
             .spawn(move || {
-                let runtime = tokio::runtime::Builder::new_current_thread()
+                let Ok(runtime) = tokio::runtime::Builder::new_current_thread()
                     .enable_all()
-                    .build();
-                let Ok(runtime) = runtime else {
+                    .build()
+                else {
                     let _ = ready.send(false);
                     return;
                 };
                 runtime.block_on(async move {
-                    let (Ok(mut int), Ok(mut term)) = (
-                        signal(SignalKind::interrupt()),
-                        signal(SignalKind::terminate()),
-                    ) else {
-                        let _ = ready.send(false);
-                        return;
-                    };
+                    let mut first = Box::pin(shutdown_signal());
+                    // The first poll installs the handlers.
+                    let polled = futures::poll!(first.as_mut());
                     let _ = ready.send(true);
-                    let which = tokio::select! {
-                        _ = int.recv() => 1,
-                        _ = term.recv() => 2,
+                    let name = match polled {
+                        std::task::Poll::Ready(name) => name,
+                        std::task::Poll::Pending => first.await,
                     };
-                    flag.store(which, Ordering::SeqCst);
+                    let _ = flag.set(name);
                     // Later signals are caught too (and ignored): the bag is being finished.
                     loop {
-                        tokio::select! {
-                            _ = int.recv() => {}
-                            _ = term.recv() => {}
-                        }
+                        shutdown_signal().await;
                     }
                 });
             })
@@ -436,10 +426,7 @@ impl StopSignals {
     }
 
     fn seen(&self) -> Option<&'static str> {
-        match self.0.load(Ordering::Relaxed) {
-            0 => None,
-            n => Some(SIGNAL_NAMES[n as usize]),
-        }
+        self.0.get().copied()
     }
 }
 
