@@ -18,6 +18,7 @@
 //! in lockstep a non-looping cycle ends the run: the plant publishes the final state, writes
 //! `summary_file` if set, and exits.
 
+use std::borrow::Cow;
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::Arc;
@@ -464,7 +465,7 @@ impl Plant {
         let (m, s, o) = (&*self.model, &self.state, &self.last);
         let mut failed = 0u64;
         let mut first_error = None;
-        let mut count = |result: Result<(), String>| {
+        let mut count = |result: Result<(), Cow<'static, str>>| {
             if let Err(e) = result {
                 failed += 1;
                 first_error.get_or_insert(e);
@@ -579,11 +580,12 @@ impl Plant {
     }
 }
 
-/// What a refused publish says (only formatted when one is refused).
-fn refusal<M>(e: ros2_client::WriteError<M>) -> String {
+/// What a refused publish says: no allocation for the expected refusal (a full send window),
+/// which can come every step while a subscriber lags.
+fn refusal<M>(e: ros2_client::WriteError<M>) -> Cow<'static, str> {
     match e {
-        ros2_client::WriteError::WouldBlock { .. } => "send window full".to_string(),
-        other => format!("{other}"),
+        ros2_client::WriteError::WouldBlock { .. } => Cow::Borrowed("send window full"),
+        other => Cow::Owned(other.to_string()),
     }
 }
 
