@@ -131,8 +131,8 @@ pub fn cell_current_for_power_a(
     }
 }
 
-/// `exp(−B·it)` carried from step to step. A step moves `it` by ~10⁻⁷ Ah, so the new value is
-/// the previous one times `exp(−B·Δit)`, whose short series is exact to rounding there: a few
+/// `exp(−B·it)` carried from step to step. A 10 ms step moves `it` by ~10⁻⁶–10⁻⁵ Ah, so the new
+/// value is the previous one times `exp(−B·Δit)`, whose short series is exact to rounding there: a few
 /// multiply-adds on the SOC dependency chain instead of a libm call. A large jump (a SOC set
 /// from outside), another `B`, or every `EXP_ZONE_REFRESH_STEPS` steps (so that rounding
 /// cannot accumulate past ~10⁻¹³) takes the exponential afresh.
