@@ -43,14 +43,17 @@ def node_binaries() -> dict[str, Path]:
     )
 
 
-def wait_until(predicate, timeout: float, what: str, interval: float = 0.02):
-    """Poll until predicate() is truthy; fail the test with `what` on timeout."""
+def wait_until(predicate, timeout: float, what, interval: float = 0.02):
+    """Poll until predicate() is truthy; fail the test with `what` on timeout. `what` may be a
+    callable, called only then: a message that quotes process output shows it at the timeout,
+    not as it was when the wait began."""
     deadline = time.monotonic() + timeout
     while True:
         value = predicate()
         if value:
             return value
         if time.monotonic() >= deadline:
+            what = what() if callable(what) else what
             pytest.fail(f"timed out after {timeout} s waiting for {what}", pytrace=False)
         time.sleep(interval)
 

@@ -141,7 +141,7 @@ def test_secured_operator_drives_secured_plant(bins, spawn, keystore):
     wait_until(
         lambda: driven(states_of(operator), INTRUDER_PEDAL),
         2 * DISCOVERY_TIMEOUT_S,
-        f"the secured plant moving under the secured operator's pedal\n{plant.output()}{operator.output()}",
+        lambda: f"the secured plant moving under the secured operator's pedal\n{plant.output()}{operator.output()}",
     )
     print(f"secured operator: plant moving under its pedal after {time.monotonic() - started:.1f} s")
     assert "DDS Security on, enclave /ev/vehicle_plant" in plant.stderr()
@@ -165,7 +165,7 @@ def test_three_secured_nodes_follow_a_reference(bins, spawn, keystore, tmp_path)
     wait_until(
         lambda: any(s["speed_mps"] > 3.0 and not s["command_timed_out"] for s in states_of(observer)),
         3 * DISCOVERY_TIMEOUT_S,
-        f"the secured plant driven towards 5 m/s\n{plant.output()}{driver.output()}{ref.output()}",
+        lambda: f"the secured plant driven towards 5 m/s\n{plant.output()}{driver.output()}{ref.output()}",
     )
     print(f"three secured nodes: above 3 m/s after {time.monotonic() - started:.1f} s")
     for child, enclave in ((driver, "/ev/driver_model"), (ref, "/ev/drive_cycle")):
@@ -223,7 +223,7 @@ def test_unsecured_rclpy_cannot_command_or_read_the_secured_plant(bins, spawn, k
     def control():
         return [{"accelerator_cmd": m.accelerator_cmd, "speed_mps": m.speed_mps} for m in control_states.messages()]
 
-    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, f"the secured plant's state\n{plant.output()}")
+    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, lambda: f"the secured plant's state\n{plant.output()}{observer.output()}")
     control_s = hold_window(publish, control, "rclpy", started)
     assert secured_states.count() == 0, "rclpy read the secured plant's state"
     assert cmd.get_subscription_count() == 0, "rclpy matched the secured plant's cmd/driver reader"
@@ -250,7 +250,7 @@ def test_rust_intruder_cannot_command_or_read_the_secured_plant(bins, spawn, key
     intruder_proc = spawn(node_cmd(bins["pedal_operator"], pedal, enclave=enclave), name="intruder", env=env)
     control_op = spawn(node_cmd(bins["pedal_operator"], pedal, enclave=enclave, ns="/ctl"), name="control_op", env=env)
 
-    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, f"the secured plant's state\n{plant.output()}")
+    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, lambda: f"the secured plant's state\n{plant.output()}{observer.output()}")
     control_s = hold_window(lambda: None, lambda: states_of(control_op), intruder, started)
     intruder_proc.kill()
     heard = states_of(intruder_proc)
@@ -279,7 +279,7 @@ def test_enforce_names_the_missing_keystore_file(bins, spawn, keystore, tmp_path
         name="permissive",
         env=secured(broken, "Permissive"),
     )
-    wait_until(lambda: "DDS Security NOT in use" in plant.stderr(), 20, f"the warning\n{plant.output()}")
+    wait_until(lambda: "DDS Security NOT in use" in plant.stderr(), 20, lambda: f"the warning\n{plant.output()}")
     assert "[WARN]" in plant.stderr() and "key.pem" in plant.stderr()
 
 
