@@ -7,6 +7,10 @@
 //! rejected command still takes the step, with the timeout command, so the loop cannot stall).
 //! While it waits it republishes the same clock and state every `lockstep_republish_s`, so a
 //! driver that joins late — or whose first answer was lost to discovery — picks the loop up.
+//! A reliable subscriber slower than the graph slows it to its pace (each publish waits for room
+//! in the send window); one that acknowledges nothing for `lockstep_stall_s` (frozen, or wedged
+//! in RustDDS's flow control) has the refusing writers replaced by new ones, so the driver is
+//! reached again and the run goes on; the subscriber loses the states it had not acknowledged.
 //! With `input_mode: reference` and a `cycle`, nothing external is needed: the plant runs the
 //! cycle as fast as it can, exactly as `ev_plant simulate` does. With `reference_speed` from
 //! another node (a Float64 has no stamp) each step takes the first reference that arrives after
@@ -60,6 +64,9 @@ pub const ROUTE: &str = "route";
 pub const LOOP: &str = "loop";
 pub const END_TIME_S: &str = "end_time_s";
 pub const LOCKSTEP_REPUBLISH_S: &str = "lockstep_republish_s";
+/// Lockstep: how long a writer may refuse every message (send window full, no acknowledgement)
+/// before it is replaced.
+pub const LOCKSTEP_STALL_S: &str = "lockstep_stall_s";
 pub const SUMMARY_FILE: &str = "summary_file";
 
 fn input_mode_check(v: &ParameterValue) -> Result<(), String> {
@@ -109,6 +116,7 @@ pub fn parameters() -> Vec<NodeParam> {
         NodeParam::new(LOOP, Boolean(false)),
         NodeParam::new(END_TIME_S, Double(0.0)).check(checks::non_negative),
         NodeParam::new(LOCKSTEP_REPUBLISH_S, Double(0.1)).check(checks::positive),
+        NodeParam::new(LOCKSTEP_STALL_S, Double(2.0)).check(checks::positive),
         NodeParam::new(SUMMARY_FILE, Str(String::new())),
     ]
 }
@@ -117,6 +125,47 @@ pub fn parameters() -> Vec<NodeParam> {
 enum Mode {
     Command,
     Reference,
+}
+
+// The plant's topics, and their bit in a [`Refused`] set.
+const STATE: (&str, u16) = ("vehicle/state", 1);
+const ODOM: (&str, u16) = ("odom", 1 << 1);
+const SPEED: (&str, u16) = ("vehicle/speed", 1 << 2);
+const MOTOR_TORQUE: (&str, u16) = ("motor/torque", 1 << 3);
+const MOTOR_SPEED: (&str, u16) = ("motor/speed", 1 << 4);
+const BATTERY_VOLTAGE: (&str, u16) = ("battery/voltage", 1 << 5);
+const BATTERY_CURRENT: (&str, u16) = ("battery/current", 1 << 6);
+const BATTERY_SOC: (&str, u16) = ("battery/soc", 1 << 7);
+const BATTERY_STATE: (&str, u16) = ("battery/state", 1 << 8);
+const CLOCK: (&str, u16) = ("/clock", 1 << 9);
+
+/// The writers that refused a message in one publish round (bits of the topic constants).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Refused(u16);
+
+impl Refused {
+    fn has(self, topic: (&str, u16)) -> bool {
+        self.0 & topic.1 != 0
+    }
+
+    fn names(self) -> Vec<&'static str> {
+        [
+            CLOCK,
+            STATE,
+            ODOM,
+            SPEED,
+            MOTOR_TORQUE,
+            MOTOR_SPEED,
+            BATTERY_VOLTAGE,
+            BATTERY_CURRENT,
+            BATTERY_SOC,
+            BATTERY_STATE,
+        ]
+        .into_iter()
+        .filter(|&t| self.has(t))
+        .map(|t| t.0)
+        .collect()
+    }
 }
 
 struct Publishers {
@@ -141,6 +190,80 @@ struct Subscriptions {
 }
 
 type Incoming<'a, M> = Option<BoxStream<'a, ros2_client::ReadResult<(M, MessageInfo)>>>;
+
+impl Publishers {
+    fn create(node: &mut RosNode, lockstep: bool) -> anyhow::Result<Self> {
+        Ok(Self {
+            state: node.publisher(STATE.0)?,
+            odom: node.publisher(ODOM.0)?,
+            speed: node.publisher(SPEED.0)?,
+            motor_torque: node.publisher(MOTOR_TORQUE.0)?,
+            motor_speed: node.publisher(MOTOR_SPEED.0)?,
+            battery_voltage: node.publisher(BATTERY_VOLTAGE.0)?,
+            battery_current: node.publisher(BATTERY_CURRENT.0)?,
+            battery_soc: node.publisher(BATTERY_SOC.0)?,
+            battery_state: node.publisher(BATTERY_STATE.0)?,
+            clock: if lockstep {
+                Some(node.publisher(CLOCK.0)?)
+            } else {
+                None
+            },
+        })
+    }
+
+    /// Replace the writers in `which` by new ones on the same topics. The old writer (and the
+    /// samples its readers had not acknowledged) goes; every reader matches the new one, the
+    /// driver at once, as a new writer on a known topic.
+    fn renew(&mut self, node: &mut RosNode, which: Refused) -> anyhow::Result<()> {
+        fn renew<M: ros2_client::Message + crate::ros::msgs::RosType>(
+            node: &mut RosNode,
+            which: Refused,
+            topic: (&str, u16),
+            publisher: &mut Publisher<M>,
+        ) -> anyhow::Result<()> {
+            if which.has(topic) {
+                *publisher = node.publisher(topic.0)?;
+            }
+            Ok(())
+        }
+        renew(node, which, STATE, &mut self.state)?;
+        renew(node, which, ODOM, &mut self.odom)?;
+        renew(node, which, SPEED, &mut self.speed)?;
+        renew(node, which, MOTOR_TORQUE, &mut self.motor_torque)?;
+        renew(node, which, MOTOR_SPEED, &mut self.motor_speed)?;
+        renew(node, which, BATTERY_VOLTAGE, &mut self.battery_voltage)?;
+        renew(node, which, BATTERY_CURRENT, &mut self.battery_current)?;
+        renew(node, which, BATTERY_SOC, &mut self.battery_soc)?;
+        renew(node, which, BATTERY_STATE, &mut self.battery_state)?;
+        if let Some(clock) = &mut self.clock {
+            renew(node, which, CLOCK, clock)?;
+        }
+        Ok(())
+    }
+}
+
+/// Lockstep: how long the writers have refused every message, and what to do about it.
+struct StallWatch {
+    /// When the current run of refused publish rounds began.
+    since: Option<Instant>,
+    limit: Duration,
+}
+
+impl StallWatch {
+    /// The writers to replace after this publish round, if the refusals have lasted `limit`.
+    fn observe(&mut self, refused: Refused, now: Instant) -> Option<Refused> {
+        if refused == Refused::default() {
+            self.since = None;
+            return None;
+        }
+        let since = *self.since.get_or_insert(now);
+        if now.duration_since(since) < self.limit {
+            return None;
+        }
+        self.since = None;
+        Some(refused)
+    }
+}
 
 fn stream<M>(sub: &Option<Subscription<M>>) -> Incoming<'_, M>
 where
@@ -204,6 +327,8 @@ pub struct PlantSummary {
     /// Messages the DDS writer refused (send window full: a reliable subscriber not keeping up).
     /// Outside lockstep a refusal is immediate, so a slow subscriber never holds the step loop.
     pub publishes_failed: u64,
+    /// Lockstep: writers replaced after refusing every message for `lockstep_stall_s`.
+    pub writers_replaced: u64,
 }
 
 struct Plant {
@@ -246,6 +371,7 @@ struct Plant {
     states_published: u64,
     steps_caught_up: u64,
     publishes_failed: u64,
+    writers_replaced: u64,
 }
 
 impl Plant {
@@ -320,6 +446,7 @@ impl Plant {
             states_published: 0,
             steps_caught_up: 0,
             publishes_failed: 0,
+            writers_replaced: 0,
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -459,20 +586,22 @@ impl Plant {
                 && self.cycle.as_ref().is_some_and(|c| c.finished(t)))
     }
 
-    fn publish(&mut self, node: &RosNode, pubs: &Publishers) {
+    /// Publish the state of the current step on every topic; returns the writers that refused.
+    fn publish(&mut self, node: &RosNode, pubs: &Publishers) -> Refused {
         self.states_published += 1;
         let stamp = self.ctx.stamp_ns;
         let (m, s, o) = (&*self.model, &self.state, &self.last);
-        let mut failed = 0u64;
+        let mut refused = Refused::default();
         let mut first_error = None;
-        let mut count = |result: Result<(), Cow<'static, str>>| {
+        let mut count = |topic: (&str, u16), result: Result<(), Cow<'static, str>>| {
             if let Err(e) = result {
-                failed += 1;
+                refused.0 |= topic.1;
                 first_error.get_or_insert(e);
             }
         };
         if let Some(clock) = &pubs.clock {
             count(
+                CLOCK,
                 clock
                     .publish(Clock {
                         clock: Time::from_ns(stamp),
@@ -481,27 +610,30 @@ impl Plant {
             );
         }
         count(
+            STATE,
             pubs.state
                 .publish(report::vehicle_state(m, s, o, &self.ctx, &self.frames.odom))
                 .map_err(refusal),
         );
         count(
+            ODOM,
             pubs.odom
                 .publish(report::odometry(s, stamp, &self.frames))
                 .map_err(refusal),
         );
         let v = report::scalars(s, o);
-        for (p, data) in [
-            (&pubs.speed, v.speed_mps),
-            (&pubs.motor_torque, v.motor_torque_nm),
-            (&pubs.motor_speed, v.motor_speed_radps),
-            (&pubs.battery_voltage, v.battery_voltage_v),
-            (&pubs.battery_current, v.battery_current_a),
-            (&pubs.battery_soc, v.battery_soc),
+        for (topic, p, data) in [
+            (SPEED, &pubs.speed, v.speed_mps),
+            (MOTOR_TORQUE, &pubs.motor_torque, v.motor_torque_nm),
+            (MOTOR_SPEED, &pubs.motor_speed, v.motor_speed_radps),
+            (BATTERY_VOLTAGE, &pubs.battery_voltage, v.battery_voltage_v),
+            (BATTERY_CURRENT, &pubs.battery_current, v.battery_current_a),
+            (BATTERY_SOC, &pubs.battery_soc, v.battery_soc),
         ] {
-            count(p.publish(Float64 { data }).map_err(refusal));
+            count(topic, p.publish(Float64 { data }).map_err(refusal));
         }
         count(
+            BATTERY_STATE,
             pubs.battery_state
                 .publish(report::battery_state(m, s, o, stamp, &self.frames.battery))
                 .map_err(refusal),
@@ -510,6 +642,7 @@ impl Plant {
             // Outside lockstep a full send window (a reliable subscriber that does not keep up)
             // refuses the message at once instead of holding the step loop; say so once per
             // thousand refusals.
+            let failed = u64::from(refused.0.count_ones());
             if self.publishes_failed % 1000 == 0 {
                 node.warn(&format!(
                     "publish refused ({e}): a reliable subscriber is not keeping up; \
@@ -519,6 +652,7 @@ impl Plant {
             }
             self.publishes_failed += failed;
         }
+        refused
     }
 
     fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
@@ -576,6 +710,7 @@ impl Plant {
             states_published: self.states_published,
             steps_caught_up: self.steps_caught_up,
             publishes_failed: self.publishes_failed,
+            writers_replaced: self.writers_replaced,
         }
     }
 }
@@ -600,22 +735,7 @@ fn create_io(
     if !lockstep {
         node.set_publish_when_full(WhenFull::Fail);
     }
-    let pubs = Publishers {
-        state: node.publisher("vehicle/state")?,
-        odom: node.publisher("odom")?,
-        speed: node.publisher("vehicle/speed")?,
-        motor_torque: node.publisher("motor/torque")?,
-        motor_speed: node.publisher("motor/speed")?,
-        battery_voltage: node.publisher("battery/voltage")?,
-        battery_current: node.publisher("battery/current")?,
-        battery_soc: node.publisher("battery/soc")?,
-        battery_state: node.publisher("battery/state")?,
-        clock: if lockstep {
-            Some(node.publisher("/clock")?)
-        } else {
-            None
-        },
-    };
+    let pubs = Publishers::create(node, lockstep)?;
     let command_mode = plant.mode == Mode::Command;
     let subs = Subscriptions {
         command: if command_mode {
@@ -666,7 +786,7 @@ struct Streams<'a> {
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let mut plant = Plant::new(&node)?;
     let use_sim_time = node.params.bool(USE_SIM_TIME);
-    let (pubs, subs) = create_io(&mut node, &plant, use_sim_time)?;
+    let (mut pubs, subs) = create_io(&mut node, &plant, use_sim_time)?;
     let clock_kind = if plant.lockstep {
         "lockstep (publishing /clock)"
     } else if use_sim_time {
@@ -700,7 +820,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         clocks: stream(&subs.clock),
     };
     let reason = if plant.lockstep {
-        run_lockstep(&node, &mut plant, &pubs, &mut streams).await
+        run_lockstep(&mut node, &mut plant, &mut pubs, &mut streams).await?
     } else {
         let time = if use_sim_time {
             TimeSource::Sim(SimSchedule::default())
@@ -732,14 +852,35 @@ const END_OF_RUN: &str = "end of run";
 
 /// The plant as the time source: see the module documentation.
 async fn run_lockstep(
-    node: &RosNode,
+    node: &mut RosNode,
     plant: &mut Plant,
-    pubs: &Publishers,
+    pubs: &mut Publishers,
     s: &mut Streams<'_>,
-) -> &'static str {
+) -> anyhow::Result<&'static str> {
+    let mut stall = StallWatch {
+        since: None,
+        limit: Duration::from_secs_f64(node.params.f64(LOCKSTEP_STALL_S)),
+    };
+    // Publish, and replace the writers that have refused everything for `lockstep_stall_s`.
+    let mut publish = |node: &mut RosNode, plant: &mut Plant, pubs: &mut Publishers| {
+        let refused = plant.publish(node, pubs);
+        let Some(stalled) = stall.observe(refused, Instant::now()) else {
+            return anyhow::Ok(());
+        };
+        plant.writers_replaced += u64::from(stalled.0.count_ones());
+        node.warn(&format!(
+            "{}: the send window stayed full for {} s at t = {} s (a reliable subscriber \
+             acknowledges nothing); replacing the writer, its subscribers lose the states they \
+             had not acknowledged",
+            stalled.names().join(", "),
+            stall.limit.as_secs_f64(),
+            crate::sim::ns_to_s(plant.stamp_ns()),
+        ));
+        pubs.renew(node, stalled)
+    };
     plant.origin_ns = 0;
     plant.ctx = plant.context_at(0, Pedals::default(), false);
-    plant.publish(node, pubs);
+    publish(node, plant, pubs)?;
     let period = Duration::from_secs_f64(node.params.f64(LOCKSTEP_REPUBLISH_S));
     let republish = tokio::time::sleep(period);
     tokio::pin!(republish);
@@ -747,16 +888,16 @@ async fn run_lockstep(
     let free_running = plant.mode == Mode::Reference && plant.cycle.is_some();
     loop {
         if plant.finished() {
-            return END_OF_RUN;
+            return Ok(END_OF_RUN);
         }
         if free_running {
             plant.step(node, None);
-            plant.publish(node, pubs);
+            publish(node, plant, pubs)?;
             if plant.ticks % 64 == 0 {
                 // Let the spinner (parameter services) and signals in.
                 tokio::select! {
                     biased;
-                    sig = &mut s.shutdown => return sig,
+                    sig = &mut s.shutdown => return Ok(sig),
                     _ = tokio::task::yield_now() => {}
                 }
             }
@@ -764,7 +905,7 @@ async fn run_lockstep(
         }
         let stepped = tokio::select! {
             biased;
-            sig = &mut s.shutdown => return sig,
+            sig = &mut s.shutdown => return Ok(sig),
             msg = next(&mut s.commands) => {
                 let Ok((cmd, _)) = msg else { continue };
                 let current = plant.lockstep_gate.classify(cmd.header.stamp.to_ns(), plant.stamp_ns())
@@ -792,7 +933,7 @@ async fn run_lockstep(
             _ = &mut republish => true,
         };
         if stepped {
-            plant.publish(node, pubs);
+            publish(node, plant, pubs)?;
             republish
                 .as_mut()
                 .reset(tokio::time::Instant::now() + period);
@@ -879,5 +1020,33 @@ async fn run_real_time(
                 if let Ok((v, _)) = msg { plant.on_reference(node, now(clock_ns), v.data) }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stall_watch_replaces_only_after_refusals_lasting_the_limit() {
+        let t0 = Instant::now();
+        let ms = |n| t0 + Duration::from_millis(n);
+        let mut watch = StallWatch {
+            since: None,
+            limit: Duration::from_millis(500),
+        };
+        let state = Refused(STATE.1);
+        assert_eq!(watch.observe(state, ms(0)), None);
+        assert_eq!(watch.observe(state, ms(499)), None);
+        // A round that goes through starts the count again.
+        assert_eq!(watch.observe(Refused::default(), ms(600)), None);
+        assert_eq!(watch.observe(state, ms(700)), None);
+        let both = Refused(STATE.1 | CLOCK.1);
+        assert_eq!(watch.observe(both, ms(1200)), Some(both));
+        assert_eq!(both.names(), ["/clock", "vehicle/state"]);
+        // After a replacement the new writers get the full limit.
+        assert_eq!(watch.observe(state, ms(1300)), None);
+        assert_eq!(watch.observe(state, ms(1799)), None);
+        assert_eq!(watch.observe(state, ms(1800)), Some(state));
     }
 }

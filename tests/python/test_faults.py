@@ -436,3 +436,70 @@ def test_a_frozen_reliable_subscriber_cannot_hold_the_step_loop_once_the_send_wi
     # the bound is set well above that and well below what 3+ s of blocked ticks add up to.
     assert summary["step_lag_max_ms"] < 500.0, summary
     assert summary["steps_caught_up"] < 0.25 * summary["steps"], summary
+
+
+# Fast DDS profile for a frozen listener: a 600 s participant lease, so that RustDDS keeps the
+# SIGSTOPped reader matched for the whole test (with the default 20 s lease its expiry would free
+# the send window by itself and hide a stall).
+LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="long_lease" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>600</sec></leaseDuration>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
+
+
+@pytest.mark.timeout(240)
+def test_a_frozen_reliable_subscriber_cannot_stall_the_lockstep_graph(bins, spawn, venv_python, tmp_path):
+    """Regression: the one-hour lockstep soak stalled for good when a reliable observer of
+    vehicle/state stopped acknowledging — its send window (8192 samples) full, every state the
+    plant republished for its driver was refused, so the driver never saw t_k (RELIABILITY.md).
+    Here an rclpy RELIABLE listener on vehicle/state is SIGSTOPped for the whole 25 000-step run.
+    The plant must replace the refusing writer after `lockstep_stall_s`, each time the window
+    fills again, and finish the run bit for bit equal to `ev_plant simulate`."""
+    import soaklib
+
+    end_s = 250.0
+    offline_json = tmp_path / "offline.json"
+    sim = spawn([bins["ev_plant"], "simulate", "--cycle", "wltc_class3b", "--until", str(end_s), "--dt", "0.01",
+                 "--json", offline_json, "-q"], name="simulate")
+    assert sim.wait() == 0, sim.output()
+    offline = json.loads(offline_json.read_text())
+
+    profile = tmp_path / "long_lease.xml"
+    profile.write_text(LONG_LEASE_PROFILE)
+    env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+           "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
+    listener = spawn([venv_python, PEER, "subscribe"], name="listener", timeout=220, env=env)
+    summary_path = tmp_path / "plant.json"
+    plant = spawn([bins["vehicle_plant"], *ros_args(
+        "lockstep:=true", "cycle:=wltc_class3b", f"end_time_s:={end_s}", "lockstep_stall_s:=0.5",
+        f"summary_file:={summary_path}")], name="plant", timeout=220)
+    # The plant republishes its state for t = 0 until a driver answers: the listener hears it.
+    wait_for_line(listener, "receiving")
+    os.kill(listener.pid, signal.SIGSTOP)
+    try:
+        driver = spawn([bins["driver_model"], *ros_args("cycle:=wltc_class3b")], name="driver", timeout=220)
+        # A stall shows as the plant not finishing: Child.wait fails the test with its output.
+        rc = plant.wait(timeout=180)
+    finally:
+        os.killpg(listener.pid, signal.SIGKILL)
+    assert rc == 0, plant.output()
+    summary = json.loads(summary_path.read_text())
+    print(f"plant: {summary['steps']} steps in {summary['wall_time_s']:.1f} s, {summary['writers_replaced']} "
+          f"writers replaced, {summary['publishes_failed']} publishes refused, {summary['states_published']} "
+          f"states published")
+    # The case under test happened: the window (8192) filled, at least once per 8192 states.
+    assert summary["writers_replaced"] >= summary["steps"] // 8192, summary
+    assert "vehicle/state: the send window stayed full" in plant.output()
+    mismatches = [(k, summary[k], offline[k]) for k in soaklib.COMPARED_KEYS if summary[k] != offline[k]]
+    assert not mismatches, mismatches
+    driver.proc.send_signal(signal.SIGINT)
+
