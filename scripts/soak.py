@@ -35,12 +35,16 @@ def fmt_rss(rss: dict) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--lockstep-cycle", default="wltc_class3b")
-    ap.add_argument("--lockstep-laps", type=int, default=2, help="2 × WLTC 3b (1800 s) = 1 h simulated")
+    ap.add_argument("--lockstep-laps", type=int, default=4,
+                    help="4 × WLTC 3b (1800 s) = 2 h simulated: the hour asked for, and a run long enough "
+                         "(≈ 3 min) to judge RSS after the lockstep plateau")
     ap.add_argument("--realtime-cycle", default="wltc_class3b")
     ap.add_argument("--realtime-s", type=float, default=600.0)
     ap.add_argument("--rate-hz", type=float, default=1000.0)
     ap.add_argument("--rss-interval-s", type=float, default=2.0)
     ap.add_argument("--warmup-s", type=float, default=60.0)
+    ap.add_argument("--lockstep-warmup-s", type=float, default=90.0,
+                    help="lockstep's RSS plateaus at ≈ 80 s here (RELIABILITY.md, 'Lockstep memory')")
     ap.add_argument("--rss-allowance-kib", type=int, default=1024)
     ap.add_argument("--qos-depth", type=int, default=soaklib.NODE_QOS_DEPTH,
                     help="the nodes' qos_depth in real time (their default: 10)")
@@ -79,7 +83,7 @@ def main() -> int:
     try:
         if args.only in (None, "lockstep"):
             r = soaklib.lockstep_soak(bins, spawn, probe, workdir, args.lockstep_cycle, args.lockstep_laps,
-                                      rss_interval_s=args.rss_interval_s, warmup_s=args.warmup_s,
+                                      rss_interval_s=args.rss_interval_s, warmup_s=args.lockstep_warmup_s,
                                       timeout_s=1800, qos_depth=args.lockstep_qos_depth)
             steps = r.plant["steps"]
             lines.append(f"lockstep (qos_depth {args.lockstep_qos_depth}): {args.lockstep_laps} laps of {r.cycle} at dt = {r.dt_s} s: {steps} steps = "
@@ -96,7 +100,8 @@ def main() -> int:
             lines.append(f"  plant: {r.plant['states_published']} states published = {steps} steps + 1 + {republished} "
                          f"republished while waiting {r.plant['lockstep_republish_s'] if 'lockstep_republish_s' in r.plant else 0.1} s "
                          f"for a command (start-up included); stale commands {r.plant['lockstep_stale_commands']}, "
-                         f"future {r.plant['lockstep_future_commands']}")
+                         f"future {r.plant['lockstep_future_commands']}; publishes refused {r.plant['publishes_failed']}, "
+                         f"writers replaced {r.plant['writers_replaced']}")
             # The rclpy monitor is slower than the lockstep graph: what it misses is lost at its
             # own KEEP_LAST history (reported, not judged); the plant–driver link is judged by
             # the run completing bit for bit.
@@ -104,7 +109,7 @@ def main() -> int:
                                               f"{steps + 1} missed by the slower rclpy monitor)")
             for name, rss in r.rss.items():
                 judge(rss.get("growth_after_warmup_kib", 0) <= args.rss_allowance_kib,
-                      f"{name} RSS growth after {args.warmup_s:.0f} s warm-up ≤ {args.rss_allowance_kib} KiB")
+                      f"{name} RSS growth after {args.lockstep_warmup_s:.0f} s warm-up ≤ {args.rss_allowance_kib} KiB")
             record["lockstep"] = {**r.__dict__, "simulated_s": r.simulated_s}
 
         if args.only in (None, "realtime"):
@@ -135,8 +140,18 @@ def main() -> int:
             judge(lost == 0 and r.states["backwards"] == 0,
                   f"vehicle/state: {r.states['missing']} step numbers missing, {p['steps_caught_up']} never published "
                   f"(caught up) → lost ≥ {lost}")
-            judge(r.commands["missing"] <= p["steps_caught_up"] and r.commands["backwards"] == 0,
-                  f"cmd/driver: {r.commands['missing']} stamps missing (≤ states never published)")
+            d = r.driver
+            lines.append(f"  driver_model: {d.get('states_received')} states received of {p['states_published']} "
+                         f"published, {d.get('commands_sent')} commands sent, {d.get('commands_refused')} refused; "
+                         f"the plant read {p['commands_received']} commands")
+            # Every command the driver sent must reach the plant (reliable); states the driver
+            # never heard (its own keep-last history under load) are not commands lost.
+            judge(bool(d) and p["commands_received"] >= d["commands_sent"] and d["commands_refused"] == 0,
+                  f"cmd/driver: {d.get('commands_sent')} sent, {p['commands_received']} read by the plant "
+                  f"(lost {d.get('commands_sent', 0) - p['commands_received']}), {d.get('commands_refused')} refused")
+            judge(r.commands["backwards"] == 0,
+                  f"cmd/driver at the monitor in order ({r.commands['missing']} stamps missing: states the "
+                  f"driver did not answer or commands the monitor missed)")
             for name, rss in r.rss.items():
                 judge(rss.get("growth_after_warmup_kib", 0) <= args.rss_allowance_kib,
                       f"{name} RSS growth after {args.warmup_s:.0f} s warm-up ≤ {args.rss_allowance_kib} KiB")

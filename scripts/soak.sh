@@ -3,7 +3,7 @@
 # each in the default suite). Inside a loopback-only network namespace (scripts/in_netns.sh):
 #
 #   lockstep   vehicle_plant (lockstep:=true) + driver_model on a looping cycle for LAPS laps
-#              (default 2 × WLTC class 3b = 1 h simulated, 360 000 steps at 100 Hz); the plant's
+#              (default 4 × WLTC class 3b = 2 h simulated, 720 000 steps at 100 Hz); the plant's
 #              summary and its final state over DDS must equal `ev_plant simulate --laps LAPS`
 #              bit for bit; vehicle/state counted by `step` (no gaps); RSS sampled.
 #   realtime   vehicle_plant on the wall clock at 1 kHz, closed by driver_model (1 kHz) on a

@@ -75,6 +75,8 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     // The last state answered, to notice a plant stepping at another rate than `rate_hz`.
     let mut previous: Option<(u64, u64)> = None;
     let mut rate_warned = false;
+    // For the stopping line: a soak tells commands lost on the way from states never answered.
+    let (mut states_received, mut commands_sent, mut commands_refused) = (0u64, 0u64, 0u64);
 
     let mut state_stream = states.async_stream().boxed();
     let mut reference_stream = references.as_ref().map(|s| s.async_stream().boxed());
@@ -85,6 +87,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             sig = &mut shutdown => break sig,
             msg = state_stream.next() => {
                 let Some(Ok((state, _))) = msg else { continue };
+                states_received += 1;
                 let stamp_ns = state.header.stamp.to_ns();
                 let pedals = match answered.lookup(stamp_ns) {
                     Answer::Ignore => continue,
@@ -119,7 +122,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                         p
                     }
                 };
-                let _ = commands.publish(DriverCommand {
+                let sent = commands.publish(DriverCommand {
                     header: Header {
                         stamp: Time::from_ns(stamp_ns),
                         frame_id: params.string("frame_id"),
@@ -127,6 +130,10 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                     accelerator: pedals.accelerator,
                     brake: pedals.brake,
                 });
+                match sent {
+                    Ok(()) => commands_sent += 1,
+                    Err(_) => commands_refused += 1,
+                }
             }
             msg = async {
                 match &mut reference_stream {
@@ -147,6 +154,9 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             }
         }
     };
-    node.info(&format!("stopping ({reason})"));
+    node.info(&format!(
+        "stopping ({reason}): {states_received} states received, {commands_sent} commands sent, \
+         {commands_refused} refused"
+    ));
     Ok(())
 }

@@ -13,6 +13,7 @@ from __future__ import annotations
 import array
 import json
 import os
+import re
 import signal
 import statistics
 import threading
@@ -28,12 +29,12 @@ MONITOR_DEPTH = 1000
 # The nodes' `qos_depth` (publishers and subscriptions) in real time: their default, what a user
 # runs.
 NODE_QOS_DEPTH = 10
-# ... and in lockstep, where the graph runs as fast as plant and driver can (≈ 2 000 steps/s)
-# and the rclpy monitor cannot keep up (≈ 1 300 states/s here). RustDDS 0.15 blocks a reliable
-# publish for up to 100 ms when `depth` samples are unacknowledged and then drops the sample;
-# at depth 10 a lockstep soak stalled for good at step 270 592, and one at 1000 did at 124 388
-# (RELIABILITY.md, "Soak"): a window of 1000 gives the slow observer room, it does not cure it.
-LOCKSTEP_QOS_DEPTH = 1000
+# ... and in lockstep, where the graph runs as fast as plant and driver can (≈ 2 000–5 000
+# steps/s) and the rclpy monitor cannot keep up (≈ 1 300–4 000 states/s here): the default too.
+# One soak at depth 10 and one at 1000 once stalled for good behind the monitor; since the plant
+# replaces a writer that refuses everything for `lockstep_stall_s`, such a stall lasts at most
+# that long (RELIABILITY.md, "Soak").
+LOCKSTEP_QOS_DEPTH = NODE_QOS_DEPTH
 
 
 def ros_params(*pairs: str) -> list[str]:
@@ -257,6 +258,20 @@ class RealTimeResult:
     commands: dict
     timing: dict
     rss: dict
+    # driver_model's own counts from its stopping line: states_received, commands_sent, refused.
+    driver: dict = field(default_factory=dict)
+
+
+DRIVER_STOPPING = re.compile(
+    r"stopping \(\w+\): (\d+) states received, (\d+) commands sent, (\d+) refused")
+
+
+def driver_counts(stderr: str) -> dict:
+    """driver_model's counts from its stopping line ({} if it has none)."""
+    m = DRIVER_STOPPING.search(stderr)
+    if not m:
+        return {}
+    return dict(zip(("states_received", "commands_sent", "commands_refused"), map(int, m.groups())))
 
 
 def _median(values):
@@ -342,4 +357,4 @@ def realtime_soak(bins, spawn, probe, workdir: Path, cycle: str, duration_s: flo
     return RealTimeResult(rate_hz=rate_hz, duration_s=duration_s, plant=plant_summary, states=states.gaps(),
                           commands=commands.gaps(), timing=timing_report(states, plant_summary, step_ns, window_s,
                                                                          warmup_s),
-                          rss=sampler.report(warmup_s))
+                          rss=sampler.report(warmup_s), driver=driver_counts(driver.stderr()))

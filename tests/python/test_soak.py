@@ -58,7 +58,8 @@ def test_realtime_soak_at_1khz_keeps_time_and_loses_nothing(bins, spawn, probe, 
     r = realtime_soak(bins, spawn, probe, tmp_path, "wltc_class3b", 20.0, rate_hz=1000.0,
                       rss_interval_s=0.5, warmup_s=10.0, window_s=2.0)
     t, p = r.timing, r.plant
-    print(f"real-time soak: timing {t}; plant {p}; states {r.states}; commands {r.commands}; rss {r.rss}")
+    print(f"real-time soak: timing {t}; plant {p}; states {r.states}; commands {r.commands}; "
+          f"driver {r.driver}; rss {r.rss}")
     assert r.states["received"] > 10_000, r.states
     assert abs(t["plant_drift_ms"]) <= 10.0, t
     assert abs(t["drift_ms"]) <= 10.0, t
@@ -67,6 +68,8 @@ def test_realtime_soak_at_1khz_keeps_time_and_loses_nothing(bins, spawn, probe, 
     # driver skips states (the 10-minute soak measured 2.2 % unanswered on this machine).
     assert r.states["backwards"] == 0 and r.commands["backwards"] == 0
     assert r.commands["received"] > 10_000, r.commands
+    # driver_model's stopping line carries its counts (the 10-minute soak judges them).
+    assert r.driver["commands_sent"] > 10_000 and r.driver["states_received"] > 10_000, r.driver
     for name, rss in r.rss.items():
         if rss["samples"] >= 4:
             assert rss["growth_after_warmup_kib"] <= SHORT_RSS_ALLOWANCE_KIB, (name, rss)
