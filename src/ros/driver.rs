@@ -21,6 +21,7 @@ use super::msgs::{DriverCommand, Float64, Header, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
 use super::params::{checks, NodeParam};
 use super::safety::check_reference;
+use super::stall::{StallWatch, WRITER_STALL_S};
 
 pub const NAME: &str = "driver_model";
 
@@ -33,6 +34,7 @@ pub fn parameters() -> Vec<NodeParam> {
         NodeParam::new("cycle", Str(String::new())),
         NodeParam::new("loop", Boolean(false)),
         NodeParam::new("frame_id", Str(String::new())).runtime(),
+        super::stall::parameter(),
     ]
 }
 
@@ -55,7 +57,8 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     } else {
         None
     };
-    let commands = node.publisher::<DriverCommand>("cmd/driver")?;
+    let mut commands = node.publisher::<DriverCommand>("cmd/driver")?;
+    let mut stall = StallWatch::new(params.f64(WRITER_STALL_S));
     node.info(&format!(
         "{} Hz, reference from {}",
         1.0 / dt_s,
@@ -77,6 +80,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let mut rate_warned = false;
     // For the stopping line: a soak tells commands lost on the way from states never answered.
     let (mut states_received, mut commands_sent, mut commands_refused) = (0u64, 0u64, 0u64);
+    let mut commands_replaced = 0u64;
 
     let mut state_stream = states.async_stream().boxed();
     let mut reference_stream = references.as_ref().map(|s| s.async_stream().boxed());
@@ -134,6 +138,12 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                     Ok(()) => commands_sent += 1,
                     Err(_) => commands_refused += 1,
                 }
+                if stall.observe(u16::from(sent.is_err()), std::time::Instant::now()).is_some() {
+                    let t_s = crate::sim::ns_to_s(stamp_ns.saturating_sub(origin_ns.unwrap_or(0)));
+                    node.warn(&stall.message("cmd/driver", t_s));
+                    commands = node.publisher::<DriverCommand>("cmd/driver")?;
+                    commands_replaced += 1;
+                }
             }
             msg = async {
                 match &mut reference_stream {
@@ -156,7 +166,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     };
     node.info(&format!(
         "stopping ({reason}): {states_received} states received, {commands_sent} commands sent, \
-         {commands_refused} refused"
+         {commands_refused} refused, writer replaced {commands_replaced} times"
     ));
     Ok(())
 }

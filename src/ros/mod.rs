@@ -11,6 +11,7 @@
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).
+//! - [`stall`]: replacing a writer that a frozen reliable subscriber has wedged.
 //! - [`node`]: what every node does the same way.
 //! - [`plant`], [`driver`], [`drive_cycle`]: the nodes; [`operator`]: constant pedals and a
 //!   printout of the state (a scriptable test driver).
@@ -29,6 +30,7 @@ pub mod plant;
 pub mod report;
 pub mod safety;
 pub mod security;
+pub mod stall;
 
 /// Every node parameter of the three nodes (model parameters excluded): what a shared
 /// parameter file may hold besides the model's keys.

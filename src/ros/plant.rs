@@ -8,9 +8,8 @@
 //! While it waits it republishes the same clock and state every `lockstep_republish_s`, so a
 //! driver that joins late — or whose first answer was lost to discovery — picks the loop up.
 //! A reliable subscriber slower than the graph slows it to its pace (each publish waits for room
-//! in the send window); one that acknowledges nothing for `lockstep_stall_s` (frozen, or wedged
-//! in RustDDS's flow control) has the refusing writers replaced by new ones, so the driver is
-//! reached again and the run goes on; the subscriber loses the states it had not acknowledged.
+//! in the send window). In every mode a writer that a subscriber has wedged is replaced after
+//! `writer_stall_s` (see [`super::stall`]).
 //! With `input_mode: reference` and a `cycle`, nothing external is needed: the plant runs the
 //! cycle as fast as it can, exactly as `ev_plant simulate` does. With `reference_speed` from
 //! another node (a Float64 has no stamp) each step takes the first reference that arrives after
@@ -47,6 +46,7 @@ use super::node::{shutdown_signal, RosNode};
 use super::params::{checks, NodeParam, ParamHandle, USE_SIM_TIME};
 use super::report::{self, Frames, StepContext};
 use super::safety::{check_pedals, check_reference, CommandGate, Freshness};
+use super::stall::{StallWatch, WRITER_STALL_S};
 
 pub const NAME: &str = "vehicle_plant";
 
@@ -64,9 +64,6 @@ pub const ROUTE: &str = "route";
 pub const LOOP: &str = "loop";
 pub const END_TIME_S: &str = "end_time_s";
 pub const LOCKSTEP_REPUBLISH_S: &str = "lockstep_republish_s";
-/// Lockstep: how long a writer may refuse every message (send window full, no acknowledgement)
-/// before it is replaced.
-pub const LOCKSTEP_STALL_S: &str = "lockstep_stall_s";
 pub const SUMMARY_FILE: &str = "summary_file";
 
 fn input_mode_check(v: &ParameterValue) -> Result<(), String> {
@@ -116,7 +113,7 @@ pub fn parameters() -> Vec<NodeParam> {
         NodeParam::new(LOOP, Boolean(false)),
         NodeParam::new(END_TIME_S, Double(0.0)).check(checks::non_negative),
         NodeParam::new(LOCKSTEP_REPUBLISH_S, Double(0.1)).check(checks::positive),
-        NodeParam::new(LOCKSTEP_STALL_S, Double(2.0)).check(checks::positive),
+        super::stall::parameter(),
         NodeParam::new(SUMMARY_FILE, Str(String::new())),
     ]
 }
@@ -242,29 +239,6 @@ impl Publishers {
     }
 }
 
-/// Lockstep: how long the writers have refused every message, and what to do about it.
-struct StallWatch {
-    /// When the current run of refused publish rounds began.
-    since: Option<Instant>,
-    limit: Duration,
-}
-
-impl StallWatch {
-    /// The writers to replace after this publish round, if the refusals have lasted `limit`.
-    fn observe(&mut self, refused: Refused, now: Instant) -> Option<Refused> {
-        if refused == Refused::default() {
-            self.since = None;
-            return None;
-        }
-        let since = *self.since.get_or_insert(now);
-        if now.duration_since(since) < self.limit {
-            return None;
-        }
-        self.since = None;
-        Some(refused)
-    }
-}
-
 fn stream<M>(sub: &Option<Subscription<M>>) -> Incoming<'_, M>
 where
     M: serde::de::DeserializeOwned + Send + Sync + 'static,
@@ -327,7 +301,7 @@ pub struct PlantSummary {
     /// Messages the DDS writer refused (send window full: a reliable subscriber not keeping up).
     /// Outside lockstep a refusal is immediate, so a slow subscriber never holds the step loop.
     pub publishes_failed: u64,
-    /// Lockstep: writers replaced after refusing every message for `lockstep_stall_s`.
+    /// Writers replaced after refusing every message for `writer_stall_s` ([`super::stall`]).
     pub writers_replaced: u64,
 }
 
@@ -372,6 +346,7 @@ struct Plant {
     steps_caught_up: u64,
     publishes_failed: u64,
     writers_replaced: u64,
+    stall: StallWatch,
 }
 
 impl Plant {
@@ -447,6 +422,7 @@ impl Plant {
             steps_caught_up: 0,
             publishes_failed: 0,
             writers_replaced: 0,
+            stall: StallWatch::new(p.f64(WRITER_STALL_S)),
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -655,6 +631,19 @@ impl Plant {
         refused
     }
 
+    /// [`Self::publish`], then replace the writers that a subscriber has wedged.
+    fn publish_watched(&mut self, node: &mut RosNode, pubs: &mut Publishers) -> anyhow::Result<()> {
+        let refused = self.publish(node, pubs);
+        let Some(stalled) = self.stall.observe(refused.0, Instant::now()) else {
+            return Ok(());
+        };
+        let stalled = Refused(stalled);
+        self.writers_replaced += u64::from(stalled.0.count_ones());
+        let t_s = crate::sim::ns_to_s(self.ctx.stamp_ns.saturating_sub(self.origin_ns));
+        node.warn(&self.stall.message(&stalled.names().join(", "), t_s));
+        pubs.renew(node, stalled)
+    }
+
     fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
         self.commands_received += 1;
         if let Some(line) = self.gate.command(now_ns, cmd.accelerator, cmd.brake) {
@@ -827,7 +816,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         } else {
             TimeSource::Wall(Ticker::start(plant.tick_ns))
         };
-        run_real_time(&node, &mut plant, &pubs, &mut streams, time).await
+        run_real_time(&mut node, &mut plant, &mut pubs, &mut streams, time).await?
     };
 
     let summary = plant.summary();
@@ -857,30 +846,9 @@ async fn run_lockstep(
     pubs: &mut Publishers,
     s: &mut Streams<'_>,
 ) -> anyhow::Result<&'static str> {
-    let mut stall = StallWatch {
-        since: None,
-        limit: Duration::from_secs_f64(node.params.f64(LOCKSTEP_STALL_S)),
-    };
-    // Publish, and replace the writers that have refused everything for `lockstep_stall_s`.
-    let mut publish = |node: &mut RosNode, plant: &mut Plant, pubs: &mut Publishers| {
-        let refused = plant.publish(node, pubs);
-        let Some(stalled) = stall.observe(refused, Instant::now()) else {
-            return anyhow::Ok(());
-        };
-        plant.writers_replaced += u64::from(stalled.0.count_ones());
-        node.warn(&format!(
-            "{}: the send window stayed full for {} s at t = {} s (a reliable subscriber \
-             acknowledges nothing); replacing the writer, its subscribers lose the states they \
-             had not acknowledged",
-            stalled.names().join(", "),
-            stall.limit.as_secs_f64(),
-            crate::sim::ns_to_s(plant.stamp_ns()),
-        ));
-        pubs.renew(node, stalled)
-    };
     plant.origin_ns = 0;
     plant.ctx = plant.context_at(0, Pedals::default(), false);
-    publish(node, plant, pubs)?;
+    plant.publish_watched(node, pubs)?;
     let period = Duration::from_secs_f64(node.params.f64(LOCKSTEP_REPUBLISH_S));
     let republish = tokio::time::sleep(period);
     tokio::pin!(republish);
@@ -892,7 +860,7 @@ async fn run_lockstep(
         }
         if free_running {
             plant.step(node, None);
-            publish(node, plant, pubs)?;
+            plant.publish_watched(node, pubs)?;
             if plant.ticks % 64 == 0 {
                 // Let the spinner (parameter services) and signals in.
                 tokio::select! {
@@ -933,7 +901,7 @@ async fn run_lockstep(
             _ = &mut republish => true,
         };
         if stepped {
-            publish(node, plant, pubs)?;
+            plant.publish_watched(node, pubs)?;
             republish
                 .as_mut()
                 .reset(tokio::time::Instant::now() + period);
@@ -951,12 +919,12 @@ enum TimeSource {
 
 /// Wall clock or `use_sim_time`: steps when they are due, commands whenever they arrive.
 async fn run_real_time(
-    node: &RosNode,
+    node: &mut RosNode,
     plant: &mut Plant,
-    pubs: &Publishers,
+    pubs: &mut Publishers,
     s: &mut Streams<'_>,
     mut time: TimeSource,
-) -> &'static str {
+) -> anyhow::Result<&'static str> {
     // A loop this far behind has lost real time; it catches up in slices so that commands and
     // signals are still served.
     const MAX_CATCH_UP: u64 = 1000;
@@ -965,7 +933,7 @@ async fn run_real_time(
     if let TimeSource::Wall(ticker) = &time {
         plant.origin_ns = ticker.origin_ns;
         plant.ctx = plant.context_at(0, Pedals::default(), true);
-        plant.publish(node, pubs);
+        plant.publish_watched(node, pubs)?;
     }
     let wall = matches!(time, TimeSource::Wall(_));
     let now = |clock_ns: u64| if wall { system_now_ns() } else { clock_ns };
@@ -974,7 +942,7 @@ async fn run_real_time(
     loop {
         tokio::select! {
             biased;
-            sig = &mut s.shutdown => return sig,
+            sig = &mut s.shutdown => return Ok(sig),
             due = async {
                 match &mut time {
                     TimeSource::Wall(ticker) => {
@@ -1001,10 +969,10 @@ async fn run_real_time(
                 }
                 plant.steps_caught_up += taken.saturating_sub(1);
                 if due > 0 {
-                    plant.publish(node, pubs);
+                    plant.publish_watched(node, pubs)?;
                 }
                 if plant.finished() {
-                    return END_OF_RUN;
+                    return Ok(END_OF_RUN);
                 }
             }
             msg = next(&mut s.commands) => {
@@ -1020,33 +988,5 @@ async fn run_real_time(
                 if let Ok((v, _)) = msg { plant.on_reference(node, now(clock_ns), v.data) }
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn stall_watch_replaces_only_after_refusals_lasting_the_limit() {
-        let t0 = Instant::now();
-        let ms = |n| t0 + Duration::from_millis(n);
-        let mut watch = StallWatch {
-            since: None,
-            limit: Duration::from_millis(500),
-        };
-        let state = Refused(STATE.1);
-        assert_eq!(watch.observe(state, ms(0)), None);
-        assert_eq!(watch.observe(state, ms(499)), None);
-        // A round that goes through starts the count again.
-        assert_eq!(watch.observe(Refused::default(), ms(600)), None);
-        assert_eq!(watch.observe(state, ms(700)), None);
-        let both = Refused(STATE.1 | CLOCK.1);
-        assert_eq!(watch.observe(both, ms(1200)), Some(both));
-        assert_eq!(both.names(), ["/clock", "vehicle/state"]);
-        // After a replacement the new writers get the full limit.
-        assert_eq!(watch.observe(state, ms(1300)), None);
-        assert_eq!(watch.observe(state, ms(1799)), None);
-        assert_eq!(watch.observe(state, ms(1800)), Some(state));
     }
 }

@@ -3,12 +3,12 @@ publisher (steady, or a flood) or a vehicle/state subscriber, that the test can 
 or restart like any node in someone's graph.
 
     graph_peer.py publish --accelerator A [--brake B] [--rate-hz HZ] [--namespace NS]
-    graph_peer.py subscribe [--namespace NS]
+    graph_peer.py subscribe [--namespace NS] [--topic vehicle/state|cmd/driver]
 
 `publish` sends DriverCommand on cmd/driver at --rate-hz (a flood at ≥ 1 kHz publishes in bursts,
 one per millisecond, to keep the rate without a sleep per message). It prints `matched` once the
 plant subscribes, every 0.1 s `progress N T` (messages sent so far, time.monotonic()), and on
-SIGTERM `sent N in T s (R Hz)`. `subscribe` takes vehicle/state with
+SIGTERM `sent N in T s (R Hz)`. `subscribe` takes vehicle/state (or cmd/driver) with
 RELIABLE, keep-last 10 QoS and prints `receiving` at the first message, and on SIGTERM the count.
 Both print with flush so the test can read their output files while they run.
 """
@@ -32,6 +32,7 @@ def main() -> int:
     pub.add_argument("--namespace", default="/")
     subp = sub.add_parser("subscribe")
     subp.add_argument("--namespace", default="/")
+    subp.add_argument("--topic", choices=("vehicle/state", "cmd/driver"), default="vehicle/state")
     args = parser.parse_args()
 
     import rclpy
@@ -44,7 +45,7 @@ def main() -> int:
     node = rclpy.create_node(f"graph_peer_{args.role}", namespace=args.namespace)
     if args.role == "publish":
         return publish(node, args, stop)
-    from ev_plant.msg import VehicleState
+    from ev_plant.msg import DriverCommand, VehicleState
 
     received = [0]
 
@@ -56,7 +57,8 @@ def main() -> int:
     qos = QoSProfile(
         history=QoSHistoryPolicy.KEEP_LAST, depth=10, reliability=QoSReliabilityPolicy.RELIABLE
     )
-    node.create_subscription(VehicleState, "vehicle/state", on_state, qos)
+    msg_type = VehicleState if args.topic == "vehicle/state" else DriverCommand
+    node.create_subscription(msg_type, args.topic, on_state, qos)
     while not stop.is_set():
         rclpy.spin_once(node, timeout_sec=0.05)
     print(f"received {received[0]}", flush=True)

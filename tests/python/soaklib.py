@@ -32,7 +32,7 @@ NODE_QOS_DEPTH = 10
 # ... and in lockstep, where the graph runs as fast as plant and driver can (≈ 2 000–5 000
 # steps/s) and the rclpy monitor cannot keep up (≈ 1 300–4 000 states/s here): the default too.
 # One soak at depth 10 and one at 1000 once stalled for good behind the monitor; since the plant
-# replaces a writer that refuses everything for `lockstep_stall_s`, such a stall lasts at most
+# replaces a writer that refuses everything for `writer_stall_s`, such a stall lasts at most
 # that long (RELIABILITY.md, "Soak").
 LOCKSTEP_QOS_DEPTH = NODE_QOS_DEPTH
 

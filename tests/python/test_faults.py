@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import statistics
 import time
 from pathlib import Path
 
 import pytest
+import soaklib
 
 from rosgraph import (  # noqa: F401  (bins and probe are fixtures)
     DISCOVERY_TIMEOUT_S,
@@ -456,16 +458,25 @@ LONG_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 """
 
 
+def frozen_listener(spawn, venv_python, tmp_path, topic: str):
+    """An rclpy RELIABLE listener on `topic` with a 600 s lease, SIGSTOPped once it receives."""
+    profile = tmp_path / "long_lease.xml"
+    profile.write_text(LONG_LEASE_PROFILE)
+    env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
+           "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
+    return spawn([venv_python, PEER, "subscribe", "--topic", topic], name="listener", timeout=220, env=env)
+
+
 @pytest.mark.timeout(240)
-def test_a_frozen_reliable_subscriber_cannot_stall_the_lockstep_graph(bins, spawn, venv_python, tmp_path):
+@pytest.mark.parametrize("topic", ["vehicle/state", "cmd/driver"])
+def test_a_frozen_reliable_subscriber_cannot_stall_the_lockstep_graph(bins, spawn, venv_python, tmp_path, topic):
     """Regression: the one-hour lockstep soak stalled for good when a reliable observer of
     vehicle/state stopped acknowledging — its send window (8192 samples) full, every state the
     plant republished for its driver was refused, so the driver never saw t_k (RELIABILITY.md).
-    Here an rclpy RELIABLE listener on vehicle/state is SIGSTOPped for the whole 25 000-step run.
-    The plant must replace the refusing writer after `lockstep_stall_s`, each time the window
-    fills again, and finish the run bit for bit equal to `ev_plant simulate`."""
-    import soaklib
-
+    Here an rclpy RELIABLE listener on vehicle/state (the plant's writer) or on cmd/driver (the
+    driver's) is SIGSTOPped for the whole 25 000-step run. The refusing writer must be replaced
+    after `writer_stall_s`, each time the window fills again, and the run finish bit for bit
+    equal to `ev_plant simulate`."""
     end_s = 250.0
     offline_json = tmp_path / "offline.json"
     sim = spawn([bins["ev_plant"], "simulate", "--cycle", "wltc_class3b", "--until", str(end_s), "--dt", "0.01",
@@ -473,33 +484,78 @@ def test_a_frozen_reliable_subscriber_cannot_stall_the_lockstep_graph(bins, spaw
     assert sim.wait() == 0, sim.output()
     offline = json.loads(offline_json.read_text())
 
-    profile = tmp_path / "long_lease.xml"
-    profile.write_text(LONG_LEASE_PROFILE)
-    env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
-           "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
-    listener = spawn([venv_python, PEER, "subscribe"], name="listener", timeout=220, env=env)
+    listener = frozen_listener(spawn, venv_python, tmp_path, topic)
     summary_path = tmp_path / "plant.json"
     plant = spawn([bins["vehicle_plant"], *ros_args(
-        "lockstep:=true", "cycle:=wltc_class3b", f"end_time_s:={end_s}", "lockstep_stall_s:=0.5",
+        "lockstep:=true", "cycle:=wltc_class3b", f"end_time_s:={end_s}", "writer_stall_s:=0.5",
         f"summary_file:={summary_path}")], name="plant", timeout=220)
-    # The plant republishes its state for t = 0 until a driver answers: the listener hears it.
-    wait_for_line(listener, "receiving")
-    os.kill(listener.pid, signal.SIGSTOP)
+    driver = None
+    if topic == "vehicle/state":
+        # The plant republishes its state for t = 0 until a driver answers: the listener hears it.
+        wait_for_line(listener, "receiving")
+        os.kill(listener.pid, signal.SIGSTOP)
     try:
-        driver = spawn([bins["driver_model"], *ros_args("cycle:=wltc_class3b")], name="driver", timeout=220)
+        driver = spawn([bins["driver_model"], *ros_args("cycle:=wltc_class3b", "writer_stall_s:=0.5")],
+                       name="driver", timeout=220)
+        if topic == "cmd/driver":
+            wait_for_line(listener, "receiving")
+            os.kill(listener.pid, signal.SIGSTOP)
         # A stall shows as the plant not finishing: Child.wait fails the test with its output.
         rc = plant.wait(timeout=180)
     finally:
         os.killpg(listener.pid, signal.SIGKILL)
     assert rc == 0, plant.output()
     summary = json.loads(summary_path.read_text())
-    print(f"plant: {summary['steps']} steps in {summary['wall_time_s']:.1f} s, {summary['writers_replaced']} "
-          f"writers replaced, {summary['publishes_failed']} publishes refused, {summary['states_published']} "
-          f"states published")
-    # The case under test happened: the window (8192) filled, at least once per 8192 states.
-    assert summary["writers_replaced"] >= summary["steps"] // 8192, summary
-    assert "vehicle/state: the send window stayed full" in plant.output()
+    driver.proc.send_signal(signal.SIGINT)
+    assert driver.wait(timeout=20) == 0, driver.output()
+    counts = soaklib.driver_counts(driver.stderr())
+    replaced = re.search(r"writer replaced (\d+) times", driver.stderr())
+    print(f"frozen {topic}: {summary['steps']} steps in {summary['wall_time_s']:.1f} s; plant: "
+          f"{summary['writers_replaced']} writers replaced, {summary['publishes_failed']} publishes refused, "
+          f"{summary['states_published']} states published; driver: {counts}, writer replaced "
+          f"{replaced and replaced.group(1)} times")
+    # The case under test happened: the window (8192) filled, once per 8192 messages after the
+    # stop (at step 0 for vehicle/state; for cmd/driver after the listener's first command).
+    if topic == "vehicle/state":
+        assert summary["writers_replaced"] >= summary["steps"] // 8192, summary
+        assert "vehicle/state: the send window stayed full" in plant.output()
+    else:
+        assert replaced and int(replaced.group(1)) >= 1, driver.stderr()
+        assert "cmd/driver: the send window stayed full" in driver.stderr()
     mismatches = [(k, summary[k], offline[k]) for k in soaklib.COMPARED_KEYS if summary[k] != offline[k]]
     assert not mismatches, mismatches
+
+
+@pytest.mark.timeout(120)
+def test_a_frozen_reliable_subscriber_cannot_cut_the_real_time_loop(bins, spawn, venv_python, tmp_path):
+    """Outside lockstep a full send window refuses at once (the step loop keeps time, test
+    above), but a refused state reaches no reader: the driver would hear nothing, and the plant
+    run on its timeout command, until the frozen reader's lease ends. At 1 kHz with
+    driver_model closing the loop, a listener on vehicle/state frozen for 20 s fills the window
+    in ≈ 8 s; the writer must be replaced after `writer_stall_s` and the loop closed again."""
+    listener = frozen_listener(spawn, venv_python, tmp_path, "vehicle/state")
+    summary_path = tmp_path / "plant.json"
+    common = ("rate_hz:=1000.0", "cycle:=wltc_class3b", "writer_stall_s:=0.5")
+    plant = spawn([bins["vehicle_plant"], *ros_args(*common, f"summary_file:={summary_path}")],
+                  name="plant", timeout=110)
+    driver = spawn([bins["driver_model"], *ros_args(*common)], name="driver", timeout=110)
+    wait_for_line(listener, "receiving")
+    os.kill(listener.pid, signal.SIGSTOP)
+    try:
+        time.sleep(20.0)
+    finally:
+        os.killpg(listener.pid, signal.SIGKILL)
     driver.proc.send_signal(signal.SIGINT)
+    assert driver.wait(timeout=20) == 0, driver.output()
+    plant.proc.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=20) == 0, plant.output()
+    summary = json.loads(summary_path.read_text())
+    print(f"real time, frozen vehicle/state listener: {summary['steps']} steps, {summary['writers_replaced']} "
+          f"writers replaced, {summary['publishes_failed']} publishes refused, {summary['commands_received']} "
+          f"commands received; driver: {soaklib.driver_counts(driver.stderr())}")
+    assert summary["writers_replaced"] >= 1, summary
+    # Without the replacement the driver hears nothing from ≈ 8 s on: under half the steps
+    # would get a command. With it, only the 0.5 s refusal runs (and a loaded machine's skipped
+    # states: driver_model reads keep-last 10) go unanswered.
+    assert summary["commands_received"] >= 0.8 * summary["steps"], summary
 
