@@ -46,6 +46,11 @@ def main() -> int:
     ap.add_argument("--lockstep-warmup-s", type=float, default=90.0,
                     help="lockstep's RSS plateaus at ≈ 80 s here (RELIABILITY.md, 'Lockstep memory')")
     ap.add_argument("--rss-allowance-kib", type=int, default=1024)
+    # In lockstep the monitor lags the graph, so vehicle/state's send window holds up to 8192
+    # unacknowledged samples, filling and draining with the load: 236 B of CDR each plus
+    # RustDDS's per-sample bookkeeping, taken as ≤ 1 KiB. A bounded buffer, not growth; a leak
+    # of one allocation per step would still exceed it (720 000 steps).
+    ap.add_argument("--lockstep-rss-allowance-kib", type=int, default=1024 + 8192)
     ap.add_argument("--qos-depth", type=int, default=soaklib.NODE_QOS_DEPTH,
                     help="the nodes' qos_depth in real time (their default: 10)")
     ap.add_argument("--lockstep-qos-depth", type=int, default=soaklib.LOCKSTEP_QOS_DEPTH,
@@ -108,8 +113,9 @@ def main() -> int:
             judge(r.states["backwards"] == 0, f"states in order at the monitor ({r.states['missing']} of "
                                               f"{steps + 1} missed by the slower rclpy monitor)")
             for name, rss in r.rss.items():
-                judge(rss.get("growth_after_warmup_kib", 0) <= args.rss_allowance_kib,
-                      f"{name} RSS growth after {args.lockstep_warmup_s:.0f} s warm-up ≤ {args.rss_allowance_kib} KiB")
+                judge(rss.get("growth_after_warmup_kib", 0) <= args.lockstep_rss_allowance_kib,
+                      f"{name} RSS growth after {args.lockstep_warmup_s:.0f} s warm-up ≤ "
+                      f"{args.lockstep_rss_allowance_kib} KiB (1 MiB + one full vehicle/state send window)")
             record["lockstep"] = {**r.__dict__, "simulated_s": r.simulated_s}
 
         if args.only in (None, "realtime"):

@@ -222,17 +222,19 @@ def lockstep_soak(bins, spawn, probe, workdir: Path, cycle: str, laps: int, *, r
     rate_hz = 1.0 / dt_s
     plant = spawn([bins["vehicle_plant"], *ros_params(
         "lockstep:=true", f"rate_hz:={rate_hz}", f"cycle:={cycle}", "loop:=true", f"end_time_s:={end_time_s}",
-        f"summary_file:={summary_path}", f"qos_depth:={qos_depth}")], name="plant", timeout=timeout_s)
+        f"summary_file:={summary_path}", f"qos_depth:={qos_depth}")], name="lockstep_plant", timeout=timeout_s)
     wait_until(lambda: states.count() > 0, DISCOVERY_TIMEOUT_S, "the waiting lockstep plant")
     driver = spawn([bins["driver_model"], *ros_params(
         f"rate_hz:={rate_hz}", f"cycle:={cycle}", "loop:=true", f"qos_depth:={qos_depth}")],
-        name="driver", timeout=timeout_s)
+        name="lockstep_driver", timeout=timeout_s)
     sampler = RssSampler({"vehicle_plant": plant.pid, "driver_model": driver.pid}, rss_interval_s)
     t0 = time.monotonic()
     rc = plant.wait()
     wall_s = time.monotonic() - t0
     sampler.stop()
     assert rc == 0, plant.output()
+    # The looping driver outlives its plant: stop it, or it answers the next soak's plant too.
+    assert stop_by_signal(driver) == 0, driver.output()
     plant_summary = json.loads(summary_path.read_text())
     # The plant republishes its final state before leaving; give the monitor a moment for it.
     final = wait_until(lambda: (m := states.last_msg) is not None and m.step == offline["steps"] and m, 5,
@@ -341,8 +343,8 @@ def realtime_soak(bins, spawn, probe, workdir: Path, cycle: str, duration_s: flo
     timeout_s = duration_s + 120
     common = (f"rate_hz:={rate_hz}", f"cycle:={cycle}", "loop:=true", f"qos_depth:={qos_depth}")
     plant = spawn([bins["vehicle_plant"], *ros_params(*common, f"summary_file:={summary_path}")],
-                  name="plant", timeout=timeout_s)
-    driver = spawn([bins["driver_model"], *ros_params(*common)], name="driver", timeout=timeout_s)
+                  name="realtime_plant", timeout=timeout_s)
+    driver = spawn([bins["driver_model"], *ros_params(*common)], name="realtime_driver", timeout=timeout_s)
     wait_until(lambda: commands.count() > 0 and states.count() > 0, DISCOVERY_TIMEOUT_S,
                "states and the driver's commands")
     # The monitor is not sampled: it keeps 32 bytes per message by design.
