@@ -138,7 +138,13 @@ def main() -> int:
             lines.append(f"  vehicle/state at the monitor: {r.states}")
             lines.append(f"  cmd/driver at the monitor: {r.commands}")
             lines += fmt_rss(r.rss)
-            judge(abs(t["plant_drift_ms"]) <= step_ms, f"plant time against wall time ≤ one step ({step_ms:g} ms)")
+            # The plant's figure is its wall time from the first step taken to the last against
+            # (steps − 1) × dt: the difference of two single wake-ups' lateness, so a loaded
+            # machine's late first wake-up shows as "drift" (−3.6 ms once at load 7.5). Reported;
+            # drift is judged by the lateness floor at the monitor, which a drifting clock moves
+            # and single late wake-ups do not.
+            lines.append(f"  (the plant's figure is the lateness of its first step minus its last: jitter at two "
+                         f"instants, {'within' if abs(t['plant_drift_ms']) <= step_ms else 'beyond'} one step)")
             judge(abs(t["drift_ms"]) <= step_ms, f"lateness floor at the monitor moved ≤ one step ({step_ms:g} ms)")
             # A late wake-up publishes one state for the steps it takes: those are gaps the plant
             # never sent; anything beyond them is lost.

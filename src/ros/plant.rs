@@ -640,8 +640,14 @@ impl Plant {
         let stalled = Refused(stalled);
         self.writers_replaced += u64::from(stalled.0.count_ones());
         let t_s = crate::sim::ns_to_s(self.ctx.stamp_ns.saturating_sub(self.origin_ns));
-        node.warn(&self.stall.message(&stalled.names().join(", "), t_s));
-        pubs.renew(node, stalled)
+        let started = Instant::now();
+        pubs.renew(node, stalled)?;
+        node.warn(&format!(
+            "{} (new writer in {:.1} ms)",
+            self.stall.message(&stalled.names().join(", "), t_s),
+            started.elapsed().as_secs_f64() * 1e3
+        ));
+        Ok(())
     }
 
     fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {

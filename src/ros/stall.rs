@@ -56,8 +56,8 @@ impl StallWatch {
     /// The log line for a replacement of `topics` at plant time `t_s`.
     pub fn message(&self, topics: &str, t_s: f64) -> String {
         format!(
-            "{topics}: the send window stayed full for {} s at t = {t_s} s (a reliable subscriber \
-             acknowledges nothing); replacing the writer, its subscribers lose the messages they \
+            "{topics}: the send window stayed full for {} s at t = {t_s:.3} s (a reliable subscriber \
+             acknowledges nothing); replaced the writer, its subscribers lose the messages they \
              had not acknowledged",
             self.limit.as_secs_f64()
         )

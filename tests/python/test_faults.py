@@ -68,6 +68,23 @@ def press_for(cmd, seconds: float, accelerator: float, brake: float):
         time.sleep(0.02)
 
 
+def freeze_then_kill(listener, seconds: float):
+    """SIGSTOP `listener` for `seconds`, then SIGKILL its process group."""
+    os.kill(listener.pid, signal.SIGSTOP)
+    try:
+        time.sleep(seconds)
+    finally:
+        os.killpg(listener.pid, signal.SIGKILL)
+    listener.proc.wait(timeout=10)
+
+
+def stop_plant(plant, summary_path: Path) -> dict:
+    """SIGINT the plant; its summary once it has exited cleanly."""
+    plant.proc.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=20) == 0, plant.output()
+    return json.loads(summary_path.read_text())
+
+
 def log_lines(logs, text: str, node: str = "vehicle_plant"):
     return [m.msg for m in logs.messages() if m.name == node and text in m.msg]
 
@@ -420,13 +437,8 @@ def test_a_frozen_reliable_subscriber_cannot_hold_the_step_loop_once_the_send_wi
     )
     listener = spawn_peer(spawn, venv_python, "subscribe", name="listener")
     wait_for_line(listener, "receiving")
-    os.kill(listener.pid, signal.SIGSTOP)
-    time.sleep(12.0)
-    os.killpg(listener.pid, signal.SIGKILL)
-    listener.proc.wait(timeout=10)
-    plant.proc.send_signal(signal.SIGINT)
-    assert plant.wait(timeout=10) == 0, plant.output()
-    summary = json.loads(summary_path.read_text())
+    freeze_then_kill(listener, 12.0)
+    summary = stop_plant(plant, summary_path)
     print(f"plant: {summary['steps']} steps in {summary['wall_time_s']:.1f} s, "
           f"{summary['publishes_failed']} publishes refused, step lag max {summary['step_lag_max_ms']:.1f} ms, "
           f"{summary['steps_caught_up']} steps caught up")
@@ -540,16 +552,10 @@ def test_a_frozen_reliable_subscriber_cannot_cut_the_real_time_loop(bins, spawn,
                   name="plant", timeout=110)
     driver = spawn([bins["driver_model"], *ros_args(*common)], name="driver", timeout=110)
     wait_for_line(listener, "receiving")
-    os.kill(listener.pid, signal.SIGSTOP)
-    try:
-        time.sleep(20.0)
-    finally:
-        os.killpg(listener.pid, signal.SIGKILL)
+    freeze_then_kill(listener, 20.0)
     driver.proc.send_signal(signal.SIGINT)
     assert driver.wait(timeout=20) == 0, driver.output()
-    plant.proc.send_signal(signal.SIGINT)
-    assert plant.wait(timeout=20) == 0, plant.output()
-    summary = json.loads(summary_path.read_text())
+    summary = stop_plant(plant, summary_path)
     print(f"real time, frozen vehicle/state listener: {summary['steps']} steps, {summary['writers_replaced']} "
           f"writers replaced, {summary['publishes_failed']} publishes refused, {summary['commands_received']} "
           f"commands received; driver: {soaklib.driver_counts(driver.stderr())}")
