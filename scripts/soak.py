@@ -51,8 +51,8 @@ def main() -> int:
     # RustDDS's per-sample bookkeeping, taken as ≤ 1 KiB. A bounded buffer, not growth; a leak
     # of one allocation per step would still exceed it (720 000 steps).
     ap.add_argument("--lockstep-rss-allowance-kib", type=int, default=1024 + 8192)
-    ap.add_argument("--qos-depth", type=int, default=soaklib.NODE_QOS_DEPTH,
-                    help="the nodes' qos_depth in real time (their default: 10)")
+    ap.add_argument("--qos-depth", type=int, default=soaklib.REALTIME_QOS_DEPTH,
+                    help="the nodes' qos_depth in real time (see soaklib.REALTIME_QOS_DEPTH; their default: 10)")
     ap.add_argument("--lockstep-qos-depth", type=int, default=soaklib.LOCKSTEP_QOS_DEPTH,
                     help="the nodes' qos_depth in lockstep (see soaklib.LOCKSTEP_QOS_DEPTH)")
     ap.add_argument("--only", choices=("lockstep", "realtime"))

@@ -7,10 +7,11 @@
 #              summary and its final state over DDS must equal `ev_plant simulate --laps LAPS`
 #              bit for bit; vehicle/state counted by `step` (no gaps); RSS sampled.
 #   realtime   vehicle_plant on the wall clock at 1 kHz, closed by driver_model (1 kHz) on a
-#              looping cycle, for 600 s: drift of the plant's time against the wall clock ≤ one
-#              step, RSS of plant, driver and monitor sampled every 2 s (growth after a 60 s
-#              warm-up ≤ the allowance), vehicle/state (by `step`) and cmd/driver (by stamp)
-#              counted by a RELIABLE rclpy monitor: nothing lost.
+#              looping cycle, both at qos_depth 1000, for 600 s: drift (the floor of the
+#              monitor's receipt − stamp, first against last 10 s) ≤ one step; RSS of plant
+#              and driver sampled every 2 s (growth after a 60 s warm-up ≤ the allowance);
+#              vehicle/state (by `step`) counted by a RELIABLE rclpy monitor and every command
+#              driver_model sent read by the plant: nothing lost.
 #
 # Usage: scripts/soak.sh [--only lockstep|realtime] [--lockstep-laps N] [--realtime-s S]
 #                        [--rate-hz HZ] [--warmup-s S] [--rss-allowance-kib K] [--out FILE]

@@ -26,9 +26,13 @@ from rosgraph import DISCOVERY_TIMEOUT_S, wait_until
 # History of the monitor's subscriptions: a reader that stalls for a second at 1 kHz loses
 # nothing to its own KEEP_LAST.
 MONITOR_DEPTH = 1000
-# The nodes' `qos_depth` (publishers and subscriptions) in real time: their default, what a user
-# runs.
+# The nodes' default `qos_depth` (publishers and subscriptions), what a user runs.
 NODE_QOS_DEPTH = 10
+# ... in the real-time soak at 1 kHz: keep-last 10 there is 10 ms of history, and a starved
+# loop (p99 lateness 310 ms at load 7.5) finds older commands replaced before it reads them —
+# keep-last doing what it says (619 of 492 249 once, RELIABILITY.md), not a loss in transit. The
+# soak judges transport: one second of history, as the monitor has.
+REALTIME_QOS_DEPTH = 1000
 # ... and in lockstep, where the graph runs as fast as plant and driver can (≈ 2 000–5 000
 # steps/s) and the rclpy monitor cannot keep up (≈ 1 300–4 000 states/s here): the default too.
 # One soak at depth 10 and one at 1000 once stalled for good behind the monitor; since the plant
@@ -327,7 +331,7 @@ def timing_report(counter: StepCounter, plant: dict, step_ns: int, window_s: flo
 
 def realtime_soak(bins, spawn, probe, workdir: Path, cycle: str, duration_s: float, *, rate_hz: float,
                   rss_interval_s: float, warmup_s: float, window_s: float,
-                  qos_depth: int = NODE_QOS_DEPTH) -> RealTimeResult:
+                  qos_depth: int = REALTIME_QOS_DEPTH) -> RealTimeResult:
     """vehicle_plant on the wall clock at `rate_hz`, closed by driver_model on a looping
     `cycle` at the same rate, for `duration_s` after the monitor hears the first state; then
     SIGINT (the plant writes its summary). Counts `vehicle/state` by `step` and `cmd/driver`
