@@ -332,6 +332,12 @@ struct Summary {
     /// first second's [µs].
     lateness_p50_us: f64,
     lateness_p99_us: f64,
+    /// Where the lateness comes from: the ticker's own wake-up after the scheduled instant, and
+    /// the hop from there until this loop runs: p50, p99 [µs].
+    timer_late_p50_us: f64,
+    timer_late_p99_us: f64,
+    hop_p50_us: f64,
+    hop_p99_us: f64,
     drift_us: f64,
     /// Time to step and publish all N plants once: p50, p99 [µs].
     tick_work_p50_us: f64,
@@ -409,10 +415,11 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     let end_ticks = (args.duration_s > 0.0).then(|| (args.duration_s / dt_s).round() as u64);
     let mut shutdown = Box::pin(shutdown_signal());
     let mut ticker = Ticker::start(tick_ns);
-    let start = Instant::now();
     let mut done: u64 = 0;
     let mut periods_us = Vec::new();
     let mut lateness_us = Vec::new();
+    let mut timer_late_us = Vec::new();
+    let mut hop_us = Vec::new();
     let mut work_us = Vec::new();
     let mut late_ticks = 0;
     let mut max_backlog = 0;
@@ -435,8 +442,11 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         }
         let behind = due - done;
         if measuring {
-            let scheduled = start + std::time::Duration::from_nanos(due * tick_ns);
+            let scheduled = ticker.due_at(due);
             lateness_us.push(woke.saturating_duration_since(scheduled).as_secs_f64() * 1e6);
+            let seen = ticker.seen_due_at();
+            timer_late_us.push(seen.saturating_duration_since(scheduled).as_secs_f64() * 1e6);
+            hop_us.push(woke.saturating_duration_since(seen).as_secs_f64() * 1e6);
             if let Some(previous) = last_wake {
                 periods_us.push((woke - previous).as_secs_f64() * 1e6);
             }
@@ -473,7 +483,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         Some((t0, cpu0, msgs0)) => ((stopped - t0).as_secs_f64(), cpu_end - cpu0, msgs - msgs0),
         None => (0.0, 0.0, 0),
     };
-    let ticks_due = ((stopped - start).as_secs_f64() / dt_s).floor() as u64;
+    let ticks_due = ((stopped - ticker.due_at(0)).as_secs_f64() / dt_s).floor() as u64;
     let mut jitter: Vec<f64> = periods_us.iter().map(|p| (p - dt_s * 1e6).abs()).collect();
     jitter.sort_by(f64::total_cmp);
     let per_second = (args.rate_hz.round() as usize).max(1);
@@ -483,8 +493,14 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     } else {
         f64::NAN
     };
-    lateness_us.sort_by(f64::total_cmp);
-    work_us.sort_by(f64::total_cmp);
+    for v in [
+        &mut lateness_us,
+        &mut timer_late_us,
+        &mut hop_us,
+        &mut work_us,
+    ] {
+        v.sort_by(f64::total_cmp);
+    }
     let (rss_mib, peak_rss_mib) = memory_mib();
     let cpu_pct = if measured_s > 0.0 {
         100.0 * cpu_s / measured_s
@@ -510,6 +526,10 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         jitter_max_us: jitter.last().copied().unwrap_or(f64::NAN),
         lateness_p50_us: percentile(&lateness_us, 0.5),
         lateness_p99_us: percentile(&lateness_us, 0.99),
+        timer_late_p50_us: percentile(&timer_late_us, 0.5),
+        timer_late_p99_us: percentile(&timer_late_us, 0.99),
+        hop_p50_us: percentile(&hop_us, 0.5),
+        hop_p99_us: percentile(&hop_us, 0.99),
         drift_us,
         tick_work_p50_us: percentile(&work_us, 0.5),
         tick_work_p99_us,

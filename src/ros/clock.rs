@@ -31,7 +31,8 @@ pub fn system_now_ns() -> u64 {
 
 /// A thread that publishes the number of the step that is due, at `start + n·period`.
 pub struct Ticker {
-    due: watch::Receiver<u64>,
+    /// The latest due step and when the ticker saw it due.
+    due: watch::Receiver<(u64, Instant)>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
     /// System time of step 0 [ns since the epoch]: stamps are `origin_ns + n·period`.
@@ -42,10 +43,10 @@ pub struct Ticker {
 
 impl Ticker {
     pub fn start(period_ns: u64) -> Self {
-        let (tx, due) = watch::channel(0u64);
-        let stop = Arc::new(AtomicBool::new(false));
         let origin_ns = system_now_ns();
         let start = Instant::now();
+        let (tx, due) = watch::channel((0u64, start));
+        let stop = Arc::new(AtomicBool::new(false));
         let thread_stop = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
             .name("ev_plant-ticker".into())
@@ -58,7 +59,7 @@ impl Ticker {
                     if deadline > now {
                         std::thread::sleep(deadline - now);
                     }
-                    if tx.send(n).is_err() {
+                    if tx.send((n, Instant::now())).is_err() {
                         break; // the node is gone
                     }
                 }
@@ -74,20 +75,30 @@ impl Ticker {
         }
     }
 
+    /// When step `n` is due.
+    pub fn due_at(&self, n: u64) -> Instant {
+        self.start + Duration::from_nanos(n.saturating_mul(self.period_ns))
+    }
+
     /// How long ago step `n` became due (0 if it is not due yet) [ns].
     pub fn lateness_ns(&self, n: u64) -> u64 {
-        let deadline = self.start + Duration::from_nanos(n.saturating_mul(self.period_ns));
         Instant::now()
-            .saturating_duration_since(deadline)
+            .saturating_duration_since(self.due_at(n))
             .as_nanos()
             .try_into()
             .unwrap_or(u64::MAX)
     }
 
+    /// When the ticker saw the latest due step due (its own wake-up, before the hop to the
+    /// task that awaits [`Ticker::wait_past`]).
+    pub fn seen_due_at(&self) -> Instant {
+        self.due.borrow().1
+    }
+
     /// Wait until a step later than `done` is due; returns the number of the latest due step.
     pub async fn wait_past(&mut self, done: u64) -> u64 {
         loop {
-            let due = *self.due.borrow_and_update();
+            let (due, _) = *self.due.borrow_and_update();
             if due > done {
                 return due;
             }
