@@ -45,20 +45,20 @@ impl Ticker {
     pub fn start(period_ns: u64) -> Self {
         let origin_ns = system_now_ns();
         let start = Instant::now();
+        // The same instant on CLOCK_MONOTONIC (which `Instant` reads on Linux), for absolute
+        // sleeps.
+        let start_mono_ns = mono_now_ns();
         let (tx, due) = watch::channel((0u64, start));
         let stop = Arc::new(AtomicBool::new(false));
         let thread_stop = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
             .name("ev_plant-ticker".into())
             .spawn(move || {
+                precise_timers();
                 let mut n: u64 = 0;
                 while !thread_stop.load(Ordering::Relaxed) {
                     n += 1;
-                    let deadline = start + Duration::from_nanos(n.saturating_mul(period_ns));
-                    let now = Instant::now();
-                    if deadline > now {
-                        std::thread::sleep(deadline - now);
-                    }
+                    sleep_until_mono_ns(start_mono_ns.saturating_add(n.saturating_mul(period_ns)));
                     if tx.send((n, Instant::now())).is_err() {
                         break; // the node is gone
                     }
@@ -107,6 +107,43 @@ impl Ticker {
             }
         }
     }
+}
+
+/// CLOCK_MONOTONIC now [ns].
+fn mono_now_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleep until CLOCK_MONOTONIC reads `deadline_ns`: an absolute deadline, so neither the time
+/// to compute it nor a signal that interrupts the sleep makes the wake-up later.
+fn sleep_until_mono_ns(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: valid timespec; a null remainder is allowed with TIMER_ABSTIME.
+    while unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        )
+    } == libc::EINTR
+    {}
+}
+
+/// The calling thread's timer slack to 1 ns: Linux lets a sleeping thread's timer fire up to
+/// 50 µs late by default (to batch wake-ups), a twentieth of a 1 kHz period.
+fn precise_timers() {
+    // SAFETY: PR_SET_TIMERSLACK takes one integer argument and affects only this thread.
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
 }
 
 impl Drop for Ticker {
