@@ -22,7 +22,7 @@ use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::{self, Inputs, Outputs, Params, State};
 use ev_plant::ros::args::RosEnv;
-use ev_plant::ros::clock::{CycleClock, Ticker};
+use ev_plant::ros::clock::{set_realtime_priority, CycleClock, Ticker};
 use ev_plant::ros::msgs::{BatteryState, Float64, Odometry, RosType, VehicleState};
 use ev_plant::ros::node::{qos, shutdown_signal};
 use ev_plant::ros::report::{self, Frames, StepContext};
@@ -61,6 +61,14 @@ struct Args {
     /// Keep-last depth of every publisher.
     #[arg(long, default_value_t = 10)]
     qos_depth: usize,
+    /// The ticker wakes this long before each deadline and the loop spins out the rest [µs]
+    /// (default: `ros::clock::Ticker`'s, 100 µs for periods up to 2 ms, else 0).
+    #[arg(long)]
+    lead_us: Option<f64>,
+    /// Step under SCHED_FIFO at this priority (1–99; 0 = the ordinary scheduler). Only the
+    /// stepping loop and its ticker: the DDS threads, started before, keep the ordinary policy.
+    #[arg(long, default_value_t = 0)]
+    rt_priority: i32,
     /// Also write the summary here.
     #[arg(long)]
     summary: Option<std::path::PathBuf>,
@@ -324,6 +332,8 @@ struct Summary {
     late_ticks: u64,
     max_backlog_ticks: u64,
     kept_up: bool,
+    /// The ticker's lead (see `--lead-us`) [µs].
+    lead_us: f64,
     /// |period − 1/rate| of the loop's wake-ups: p50, p99, max [µs].
     jitter_p50_us: f64,
     jitter_p99_us: f64,
@@ -332,8 +342,9 @@ struct Summary {
     /// first second's [µs].
     lateness_p50_us: f64,
     lateness_p99_us: f64,
-    /// Where the lateness comes from: the ticker's own wake-up after the scheduled instant, and
-    /// the hop from there until this loop runs: p50, p99 [µs].
+    /// Where the lateness comes from: the ticker thread's wake-up after its target (the
+    /// scheduled instant less the ticker's lead), and the hop from there until the stepping task
+    /// resumes (before it spins out the lead): p50, p99 [µs].
     timer_late_p50_us: f64,
     timer_late_p99_us: f64,
     hop_p50_us: f64,
@@ -414,7 +425,14 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     let warmup_ticks = (args.warmup_s / dt_s).round() as u64;
     let end_ticks = (args.duration_s > 0.0).then(|| (args.duration_s / dt_s).round() as u64);
     let mut shutdown = Box::pin(shutdown_signal());
-    let mut ticker = Ticker::start(tick_ns);
+    if args.rt_priority > 0 {
+        set_realtime_priority(args.rt_priority)
+            .with_context(|| format!("--rt-priority {}", args.rt_priority))?;
+    }
+    let mut ticker = match args.lead_us {
+        Some(us) => Ticker::with_lead(tick_ns, (us * 1e3).round() as u64),
+        None => Ticker::start(tick_ns),
+    };
     let mut done: u64 = 0;
     let mut periods_us = Vec::new();
     let mut lateness_us = Vec::new();
@@ -444,9 +462,10 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         if measuring {
             let scheduled = ticker.due_at(due);
             lateness_us.push(woke.saturating_duration_since(scheduled).as_secs_f64() * 1e6);
-            let seen = ticker.seen_due_at();
-            timer_late_us.push(seen.saturating_duration_since(scheduled).as_secs_f64() * 1e6);
-            hop_us.push(woke.saturating_duration_since(seen).as_secs_f64() * 1e6);
+            let (seen, resumed) = ticker.wake_times();
+            let target = scheduled.checked_sub(ticker.lead()).unwrap_or(scheduled);
+            timer_late_us.push(seen.saturating_duration_since(target).as_secs_f64() * 1e6);
+            hop_us.push(resumed.saturating_duration_since(seen).as_secs_f64() * 1e6);
             if let Some(previous) = last_wake {
                 periods_us.push((woke - previous).as_secs_f64() * 1e6);
             }
@@ -520,6 +539,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         max_backlog_ticks: max_backlog,
         // Keeping up: never more than one period behind, and the work of a tick fits in its
         // period at p99 (so the backlog is not just about to grow).
+        lead_us: ticker.lead().as_secs_f64() * 1e6,
         kept_up: max_backlog <= 2 && tick_work_p99_us < dt_s * 1e6,
         jitter_p50_us: percentile(&jitter, 0.5),
         jitter_p99_us: percentile(&jitter, 0.99),

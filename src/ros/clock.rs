@@ -30,8 +30,13 @@ pub fn system_now_ns() -> u64 {
 }
 
 /// A thread that publishes the number of the step that is due, at `start + n·period`.
+///
+/// For short periods the thread wakes a little early (`lead`) and the task that awaits
+/// [`Ticker::wait_past`] spins out the rest: the timer's wake-up latency (≈ 50 µs in this VM even
+/// with no timer slack) and the hop from the ticker thread to the task then happen before the
+/// deadline instead of after it. The price is up to `lead` of busy CPU per period.
 pub struct Ticker {
-    /// The latest due step and when the ticker saw it due.
+    /// The latest due step and when the ticker thread woke for it.
     due: watch::Receiver<(u64, Instant)>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
@@ -39,10 +44,32 @@ pub struct Ticker {
     pub origin_ns: u64,
     start: Instant,
     period_ns: u64,
+    lead_ns: u64,
+    /// When [`Ticker::wait_past`] last resumed after the ticker's message, before any spin.
+    resumed: Instant,
 }
 
+/// Periods up to this get a spin lead by default [ns].
+pub const SPIN_BELOW_PERIOD_NS: u64 = 2_000_000;
+/// The default lead for those periods [ns]: about the p99 of timer latency plus hop measured at
+/// 1 kHz on the idle machine; at 1 kHz it costs at most 10 % of a core.
+pub const DEFAULT_LEAD_NS: u64 = 100_000;
+
 impl Ticker {
+    /// A ticker with the default lead: [`DEFAULT_LEAD_NS`] for periods up to
+    /// [`SPIN_BELOW_PERIOD_NS`], none above.
     pub fn start(period_ns: u64) -> Self {
+        let lead_ns = if period_ns <= SPIN_BELOW_PERIOD_NS {
+            DEFAULT_LEAD_NS
+        } else {
+            0
+        };
+        Self::with_lead(period_ns, lead_ns)
+    }
+
+    /// A ticker whose thread wakes `lead_ns` before each deadline (at most half a period).
+    pub fn with_lead(period_ns: u64, lead_ns: u64) -> Self {
+        let lead_ns = lead_ns.min(period_ns / 2);
         let origin_ns = system_now_ns();
         let start = Instant::now();
         // The same instant on CLOCK_MONOTONIC (which `Instant` reads on Linux), for absolute
@@ -58,7 +85,8 @@ impl Ticker {
                 let mut n: u64 = 0;
                 while !thread_stop.load(Ordering::Relaxed) {
                     n += 1;
-                    sleep_until_mono_ns(start_mono_ns.saturating_add(n.saturating_mul(period_ns)));
+                    let deadline_ns = start_mono_ns.saturating_add(n.saturating_mul(period_ns));
+                    sleep_until_mono_ns(deadline_ns - lead_ns);
                     if tx.send((n, Instant::now())).is_err() {
                         break; // the node is gone
                     }
@@ -72,12 +100,19 @@ impl Ticker {
             origin_ns,
             start,
             period_ns,
+            lead_ns,
+            resumed: start,
         }
     }
 
     /// When step `n` is due.
     pub fn due_at(&self, n: u64) -> Instant {
         self.start + Duration::from_nanos(n.saturating_mul(self.period_ns))
+    }
+
+    /// How long before a deadline the ticker thread wakes.
+    pub fn lead(&self) -> Duration {
+        Duration::from_nanos(self.lead_ns)
     }
 
     /// How long ago step `n` became due (0 if it is not due yet) [ns].
@@ -89,10 +124,11 @@ impl Ticker {
             .unwrap_or(u64::MAX)
     }
 
-    /// When the ticker saw the latest due step due (its own wake-up, before the hop to the
-    /// task that awaits [`Ticker::wait_past`]).
-    pub fn seen_due_at(&self) -> Instant {
-        self.due.borrow().1
+    /// When the ticker thread woke for the latest due step, and when the task awaiting
+    /// [`Ticker::wait_past`] resumed after it (before spinning out the lead): the timer's and
+    /// the hop's share of the lateness.
+    pub fn wake_times(&self) -> (Instant, Instant) {
+        (self.due.borrow().1, self.resumed)
     }
 
     /// Wait until a step later than `done` is due; returns the number of the latest due step.
@@ -100,12 +136,35 @@ impl Ticker {
         loop {
             let (due, _) = *self.due.borrow_and_update();
             if due > done {
+                self.resumed = Instant::now();
+                // The ticker woke `lead` early for this step: spin out the rest (never longer
+                // than the lead, so a runtime that is late anyway does not spin at all).
+                let deadline = self.due_at(due);
+                while Instant::now() < deadline {
+                    std::hint::spin_loop();
+                }
                 return due;
             }
             if self.due.changed().await.is_err() {
                 return done; // ticker stopped: nothing more is due
             }
         }
+    }
+}
+
+/// Run the calling thread, and the threads it starts from now on (a [`Ticker`]'s among them),
+/// under SCHED_FIFO at `priority` (1–99): on a loaded machine the ordinary scheduler lets a
+/// woken thread wait for a time slice of milliseconds. Needs CAP_SYS_NICE or an rtprio rlimit;
+/// the kernel's RT throttling (95 % of each second by default) bounds what a runaway can take.
+pub fn set_realtime_priority(priority: i32) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: pid 0 is the calling thread; a valid sched_param.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
     }
 }
 
