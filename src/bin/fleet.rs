@@ -61,12 +61,12 @@ struct Args {
     /// Keep-last depth of every publisher.
     #[arg(long, default_value_t = 10)]
     qos_depth: usize,
-    /// The ticker wakes this long before each deadline and the loop spins out the rest [µs]
+    /// The ticker's timer fires this long before each deadline and the loop spins out the rest [µs]
     /// (default: `ros::clock::Ticker`'s, 100 µs for periods up to 2 ms, else 0).
     #[arg(long)]
     lead_us: Option<f64>,
     /// Step under SCHED_FIFO at this priority (1–99; 0 = the ordinary scheduler). Only the
-    /// stepping loop and its ticker: the DDS threads, started before, keep the ordinary policy.
+    /// stepping loop: the DDS threads, started before, keep the ordinary policy.
     #[arg(long, default_value_t = 0)]
     rt_priority: i32,
     /// Also write the summary here.
@@ -342,13 +342,10 @@ struct Summary {
     /// first second's [µs].
     lateness_p50_us: f64,
     lateness_p99_us: f64,
-    /// Where the lateness comes from: the ticker thread's wake-up after its target (the
-    /// scheduled instant less the ticker's lead), and the hop from there until the stepping task
-    /// resumes (before it spins out the lead): p50, p99 [µs].
+    /// Where the lateness comes from: the timer's wake-up of this loop after its target (the
+    /// scheduled instant less the ticker's lead), before it spins out the lead: p50, p99 [µs].
     timer_late_p50_us: f64,
     timer_late_p99_us: f64,
-    hop_p50_us: f64,
-    hop_p99_us: f64,
     drift_us: f64,
     /// Time to step and publish all N plants once: p50, p99 [µs].
     tick_work_p50_us: f64,
@@ -437,7 +434,6 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     let mut periods_us = Vec::new();
     let mut lateness_us = Vec::new();
     let mut timer_late_us = Vec::new();
-    let mut hop_us = Vec::new();
     let mut work_us = Vec::new();
     let mut late_ticks = 0;
     let mut max_backlog = 0;
@@ -462,10 +458,14 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         if measuring {
             let scheduled = ticker.due_at(due);
             lateness_us.push(woke.saturating_duration_since(scheduled).as_secs_f64() * 1e6);
-            let (seen, resumed) = ticker.wake_times();
             let target = scheduled.checked_sub(ticker.lead()).unwrap_or(scheduled);
-            timer_late_us.push(seen.saturating_duration_since(target).as_secs_f64() * 1e6);
-            hop_us.push(resumed.saturating_duration_since(seen).as_secs_f64() * 1e6);
+            timer_late_us.push(
+                ticker
+                    .woke_at()
+                    .saturating_duration_since(target)
+                    .as_secs_f64()
+                    * 1e6,
+            );
             if let Some(previous) = last_wake {
                 periods_us.push((woke - previous).as_secs_f64() * 1e6);
             }
@@ -512,12 +512,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     } else {
         f64::NAN
     };
-    for v in [
-        &mut lateness_us,
-        &mut timer_late_us,
-        &mut hop_us,
-        &mut work_us,
-    ] {
+    for v in [&mut lateness_us, &mut timer_late_us, &mut work_us] {
         v.sort_by(f64::total_cmp);
     }
     let (rss_mib, peak_rss_mib) = memory_mib();
@@ -548,8 +543,6 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         lateness_p99_us: percentile(&lateness_us, 0.99),
         timer_late_p50_us: percentile(&timer_late_us, 0.5),
         timer_late_p99_us: percentile(&timer_late_us, 0.99),
-        hop_p50_us: percentile(&hop_us, 0.5),
-        hop_p99_us: percentile(&hop_us, 0.99),
         drift_us,
         tick_work_p50_us: percentile(&work_us, 0.5),
         tick_work_p99_us,

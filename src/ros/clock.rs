@@ -1,6 +1,6 @@
 //! Time for the nodes. Three sources, one at a time:
 //!
-//! - **Wall clock** (default): a [`Ticker`] thread wakes at `start + n·dt` — the n-th step is
+//! - **Wall clock** (default): a [`Ticker`] (a timerfd) wakes the node at `start + n·dt` — the n-th step is
 //!   due at a fixed instant, never at "last + dt", so lateness does not accumulate into drift.
 //!   A late loop catches up step by step. Stamps are the scheduled instants on the system clock.
 //! - **`use_sim_time`**: the graph's `/clock` (`rosgraph_msgs/msg/Clock`, subscribed here because
@@ -12,12 +12,11 @@
 //! Time is counted in whole nanoseconds (as ROS stamps are), with [`crate::sim::step_ns`] and
 //! [`crate::sim::ns_to_s`], so that every node computes the same instants as the offline runner.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::thread::JoinHandle;
+use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use tokio::sync::watch;
+use tokio::io::unix::AsyncFd;
+use tokio::io::Interest;
 
 use crate::cycle::{Cycle, CycleCursor};
 use crate::sim::ns_to_s;
@@ -29,35 +28,37 @@ pub fn system_now_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
-/// A thread that publishes the number of the step that is due, at `start + n·period`.
+/// The steps that are due, at `start + n·period`: a timerfd on CLOCK_MONOTONIC armed on the
+/// absolute deadline and awaited in the runtime's own epoll, so the task that steps is woken by
+/// the timer itself — no ticker thread to hop from (≈ 15 µs at p50 and 60–130 µs at p99 at
+/// 1 kHz on this machine, 50 µs at p50 when both threads ran under SCHED_FIFO). A timerfd has
+/// no timer slack.
 ///
-/// For short periods the thread wakes a little early (`lead`) and the task that awaits
-/// [`Ticker::wait_past`] spins out the rest: the timer's wake-up latency (≈ 50 µs in this VM even
-/// with no timer slack) and the hop from the ticker thread to the task then happen before the
+/// For short periods the timer is armed a little early (`lead`) and [`Ticker::wait_past`] spins
+/// out the rest, so the timer's wake-up latency (≈ 50 µs in this VM) is spent before the
 /// deadline instead of after it. The price is up to `lead` of busy CPU per period.
 pub struct Ticker {
-    /// The latest due step and when the ticker thread woke for it.
-    due: watch::Receiver<(u64, Instant)>,
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    timer: AsyncFd<OwnedFd>,
     /// System time of step 0 [ns since the epoch]: stamps are `origin_ns + n·period`.
     pub origin_ns: u64,
     start: Instant,
+    /// `start` on CLOCK_MONOTONIC (which `Instant` reads on Linux), for the timer.
+    start_mono_ns: u64,
     period_ns: u64,
     lead_ns: u64,
-    /// When [`Ticker::wait_past`] last resumed after the ticker's message, before any spin.
-    resumed: Instant,
+    /// When the timer last woke the task, before any spin.
+    woke: Instant,
 }
 
 /// Periods up to this get a spin lead by default [ns].
 pub const SPIN_BELOW_PERIOD_NS: u64 = 2_000_000;
-/// The default lead for those periods [ns]: about the p99 of timer latency plus hop measured at
-/// 1 kHz on the idle machine; at 1 kHz it costs at most 10 % of a core.
+/// The default lead for those periods [ns]: about the p99 of the timer's wake-up latency at
+/// 1 kHz; at 1 kHz it costs at most 10 % of a core.
 pub const DEFAULT_LEAD_NS: u64 = 100_000;
 
 impl Ticker {
     /// A ticker with the default lead: [`DEFAULT_LEAD_NS`] for periods up to
-    /// [`SPIN_BELOW_PERIOD_NS`], none above.
+    /// [`SPIN_BELOW_PERIOD_NS`], none above. Must be called inside a Tokio runtime with I/O.
     pub fn start(period_ns: u64) -> Self {
         let lead_ns = if period_ns <= SPIN_BELOW_PERIOD_NS {
             DEFAULT_LEAD_NS
@@ -67,41 +68,35 @@ impl Ticker {
         Self::with_lead(period_ns, lead_ns)
     }
 
-    /// A ticker whose thread wakes `lead_ns` before each deadline (at most half a period).
+    /// A ticker whose timer fires `lead_ns` before each deadline (at most half a period).
     pub fn with_lead(period_ns: u64, lead_ns: u64) -> Self {
-        let lead_ns = lead_ns.min(period_ns / 2);
+        // SAFETY: plain syscall; the result is checked.
+        let fd = unsafe {
+            libc::timerfd_create(
+                libc::CLOCK_MONOTONIC,
+                libc::TFD_NONBLOCK | libc::TFD_CLOEXEC,
+            )
+        };
+        assert!(
+            fd >= 0,
+            "timerfd_create: {}",
+            std::io::Error::last_os_error()
+        );
+        // SAFETY: a new descriptor that nothing else owns.
+        let fd = unsafe { OwnedFd::from_raw_fd(fd) };
+        // SAFETY: the OwnedFd stays open, and the same descriptor, as long as the AsyncFd.
+        let timer = unsafe { AsyncFd::register_with_interest(fd, Interest::READABLE) }
+            .expect("register the ticker's timerfd with the Tokio runtime");
         let origin_ns = system_now_ns();
         let start = Instant::now();
-        // The same instant on CLOCK_MONOTONIC (which `Instant` reads on Linux), for absolute
-        // sleeps.
-        let start_mono_ns = mono_now_ns();
-        let (tx, due) = watch::channel((0u64, start));
-        let stop = Arc::new(AtomicBool::new(false));
-        let thread_stop = Arc::clone(&stop);
-        let thread = std::thread::Builder::new()
-            .name("ev_plant-ticker".into())
-            .spawn(move || {
-                precise_timers();
-                let mut n: u64 = 0;
-                while !thread_stop.load(Ordering::Relaxed) {
-                    n += 1;
-                    let deadline_ns = start_mono_ns.saturating_add(n.saturating_mul(period_ns));
-                    sleep_until_mono_ns(deadline_ns - lead_ns);
-                    if tx.send((n, Instant::now())).is_err() {
-                        break; // the node is gone
-                    }
-                }
-            })
-            .expect("spawn the ticker thread");
         Self {
-            due,
-            stop,
-            thread: Some(thread),
+            timer,
             origin_ns,
             start,
+            start_mono_ns: mono_now_ns(),
             period_ns,
-            lead_ns,
-            resumed: start,
+            lead_ns: lead_ns.min(period_ns / 2),
+            woke: start,
         }
     }
 
@@ -110,7 +105,7 @@ impl Ticker {
         self.start + Duration::from_nanos(n.saturating_mul(self.period_ns))
     }
 
-    /// How long before a deadline the ticker thread wakes.
+    /// How long before a deadline the timer fires.
     pub fn lead(&self) -> Duration {
         Duration::from_nanos(self.lead_ns)
     }
@@ -124,31 +119,76 @@ impl Ticker {
             .unwrap_or(u64::MAX)
     }
 
-    /// When the ticker thread woke for the latest due step, and when the task awaiting
-    /// [`Ticker::wait_past`] resumed after it (before spinning out the lead): the timer's and
-    /// the hop's share of the lateness.
-    pub fn wake_times(&self) -> (Instant, Instant) {
-        (self.due.borrow().1, self.resumed)
+    /// When the timer last woke [`Ticker::wait_past`], before it spun out the lead.
+    pub fn woke_at(&self) -> Instant {
+        self.woke
     }
 
-    /// Wait until a step later than `done` is due; returns the number of the latest due step.
+    /// Wait until a step later than `done` is due; returns the number of the latest due step
+    /// (more than `done + 1` when the caller is late: it catches up).
     pub async fn wait_past(&mut self, done: u64) -> u64 {
-        loop {
-            let (due, _) = *self.due.borrow_and_update();
-            if due > done {
-                self.resumed = Instant::now();
-                // The ticker woke `lead` early for this step: spin out the rest (never longer
-                // than the lead, so a runtime that is late anyway does not spin at all).
-                let deadline = self.due_at(due);
-                while Instant::now() < deadline {
-                    std::hint::spin_loop();
+        let next = done + 1;
+        if Instant::now() < self.due_at(next) {
+            let fire_ns = self.start_mono_ns + next.saturating_mul(self.period_ns) - self.lead_ns;
+            self.arm(fire_ns);
+            loop {
+                let Ok(mut ready) = self.timer.readable().await else {
+                    break; // the runtime is shutting down
+                };
+                let mut expirations = [0u8; 8];
+                // SAFETY: reads 8 bytes into an 8-byte buffer.
+                let n = unsafe {
+                    libc::read(
+                        ready.get_inner().as_raw_fd(),
+                        expirations.as_mut_ptr().cast(),
+                        8,
+                    )
+                };
+                if n == 8 {
+                    break;
                 }
-                return due;
+                ready.clear_ready(); // spurious: not expired yet (EAGAIN)
             }
-            if self.due.changed().await.is_err() {
-                return done; // ticker stopped: nothing more is due
+            self.woke = Instant::now();
+            // Spin out the lead (nothing to spin when the wake-up itself was late).
+            let deadline = self.due_at(next);
+            while Instant::now() < deadline {
+                std::hint::spin_loop();
             }
+        } else {
+            self.woke = Instant::now();
         }
+        let elapsed_ns = self.start.elapsed().as_nanos() as u64;
+        (elapsed_ns / self.period_ns).max(next)
+    }
+
+    /// One shot at CLOCK_MONOTONIC `fire_ns` (absolute, so the time to get here does not count).
+    fn arm(&self, fire_ns: u64) {
+        let spec = libc::itimerspec {
+            it_interval: libc::timespec {
+                tv_sec: 0,
+                tv_nsec: 0,
+            },
+            it_value: libc::timespec {
+                tv_sec: (fire_ns / 1_000_000_000) as libc::time_t,
+                tv_nsec: (fire_ns % 1_000_000_000) as libc::c_long,
+            },
+        };
+        // SAFETY: our timerfd and a valid itimerspec; a null old value is allowed.
+        let rc = unsafe {
+            libc::timerfd_settime(
+                self.timer.get_ref().as_raw_fd(),
+                libc::TFD_TIMER_ABSTIME,
+                &spec,
+                std::ptr::null_mut(),
+            )
+        };
+        debug_assert_eq!(
+            rc,
+            0,
+            "timerfd_settime: {}",
+            std::io::Error::last_os_error()
+        );
     }
 }
 
@@ -177,41 +217,6 @@ fn mono_now_ns() -> u64 {
     // SAFETY: a valid pointer to a timespec; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
-
-/// Sleep until CLOCK_MONOTONIC reads `deadline_ns`: an absolute deadline, so neither the time
-/// to compute it nor a signal that interrupts the sleep makes the wake-up later.
-fn sleep_until_mono_ns(deadline_ns: u64) {
-    let ts = libc::timespec {
-        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
-        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
-    };
-    // SAFETY: valid timespec; a null remainder is allowed with TIMER_ABSTIME.
-    while unsafe {
-        libc::clock_nanosleep(
-            libc::CLOCK_MONOTONIC,
-            libc::TIMER_ABSTIME,
-            &ts,
-            std::ptr::null_mut(),
-        )
-    } == libc::EINTR
-    {}
-}
-
-/// The calling thread's timer slack to 1 ns: Linux lets a sleeping thread's timer fire up to
-/// 50 µs late by default (to batch wake-ups), a twentieth of a 1 kHz period.
-fn precise_timers() {
-    // SAFETY: PR_SET_TIMERSLACK takes one integer argument and affects only this thread.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
-}
-
-impl Drop for Ticker {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(thread) = self.thread.take() {
-            let _ = thread.join();
-        }
-    }
 }
 
 /// Steps due under a simulated clock: step k ends at `origin + k·dt`, where the origin is the
