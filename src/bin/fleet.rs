@@ -5,6 +5,12 @@
 //! step-period jitter, lateness, CPU per plant, messages per second, memory, and whether it kept
 //! up. Usage: `fleet --n 100 --duration-s 10 [--topics all|LIST] [--summary FILE]`.
 //!
+//! With `--nodes one`, a single node `/fleet` carries every car's publishers instead (the same
+//! `/car_k/…` topics; `ros2 node list` shows `/fleet` only): ros2-client gives each node a
+//! parameter-events writer, and RustDDS holds two file descriptors per writer, so this takes 18
+//! descriptors per car instead of 20 and lets 1000 cars × 9 topics fit a 20 000 open-file limit.
+//! `--threads T` steps and publishes the cars in T groups in parallel.
+//!
 //! One DDS participant carries every node (a participant per car would multiply the discovery
 //! traffic and threads by N). The nodes run without rosout and parameter services, and without
 //! a spinner: a spinner per node opens its own discovery and `/clock` readers and would see every
@@ -16,6 +22,7 @@ use std::time::Instant;
 
 use anyhow::{anyhow, Context as _};
 use clap::Parser;
+use rayon::prelude::*;
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher};
 
 use ev_plant::config;
@@ -58,6 +65,14 @@ struct Args {
     /// Override one parameter, e.g. --set vehicle.mass_kg=1500 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
+    /// `car`: a node `/car_k/vehicle_plant` per car. `one`: a single node `/fleet` carrying every
+    /// car's publishers (same `/car_k/…` topics), which saves the parameter-events writer — and
+    /// its two file descriptors — that ros2-client gives every node.
+    #[arg(long, value_enum, default_value_t = Nodes::Car)]
+    nodes: Nodes,
+    /// Threads that step and publish the cars (split into this many groups).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
     /// Keep-last depth of every publisher.
     #[arg(long, default_value_t = 10)]
     qos_depth: usize,
@@ -72,6 +87,13 @@ struct Args {
     /// Also write the summary here.
     #[arg(long)]
     summary: Option<std::path::PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+enum Nodes {
+    Car,
+    One,
 }
 
 /// What a Float64 topic carries, read from the plant's state and last outputs.
@@ -101,8 +123,6 @@ struct CarPublishers {
 }
 
 struct Car {
-    // Kept alive: dropping the node removes it from the graph.
-    _node: ros2_client::Node,
     pubs: CarPublishers,
     state: State,
     last: Outputs,
@@ -149,8 +169,25 @@ fn publisher<M: ros2_client::Message + RosType>(
         .map_err(|e| anyhow!("cannot publish {full}: {e:?}"))
 }
 
-fn create_car(
+fn create_node(
     context: &Context,
+    namespace: &str,
+    name: &str,
+) -> anyhow::Result<ros2_client::Node> {
+    let node_name = NodeName::new(namespace, name)
+        .map_err(|e| anyhow!("node name {namespace}/{name}: {e:?}"))?;
+    context
+        .new_node(
+            node_name,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(|e| anyhow!("cannot create node {namespace}/{name}: {e:?}"))
+}
+
+fn create_car(
+    node: &mut ros2_client::Node,
     k: usize,
     topics: &[String],
     profile: &ros2_client::QosProfile,
@@ -159,16 +196,6 @@ fn create_car(
     params: &Params,
 ) -> anyhow::Result<Car> {
     let namespace = format!("/car_{k}");
-    let node_name = NodeName::new(&namespace, plant::NAME)
-        .map_err(|e| anyhow!("node name {namespace}: {e:?}"))?;
-    let mut node = context
-        .new_node(
-            node_name,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| anyhow!("cannot create node {namespace}/{}: {e:?}", plant::NAME))?;
     let has = |t: &str| topics.iter().any(|x| x == t);
     let mut pubs = CarPublishers {
         state: None,
@@ -177,24 +204,23 @@ fn create_car(
         floats: Vec::new(),
     };
     if has(STATE) {
-        pubs.state = Some(publisher(&mut node, &namespace, STATE, profile)?);
+        pubs.state = Some(publisher(node, &namespace, STATE, profile)?);
     }
     if has(ODOM) {
-        pubs.odom = Some(publisher(&mut node, &namespace, ODOM, profile)?);
+        pubs.odom = Some(publisher(node, &namespace, ODOM, profile)?);
     }
     if has(BATTERY_STATE) {
-        pubs.battery = Some(publisher(&mut node, &namespace, BATTERY_STATE, profile)?);
+        pubs.battery = Some(publisher(node, &namespace, BATTERY_STATE, profile)?);
     }
     for (name, value) in FLOAT_TOPICS {
         if has(name) {
             pubs.floats
-                .push((publisher(&mut node, &namespace, name, profile)?, *value));
+                .push((publisher(node, &namespace, name, profile)?, *value));
         }
     }
     let state = State::new(params);
     let last = report::outputs_at_rest(params, &state);
     Ok(Car {
-        _node: node,
         pubs,
         state,
         last,
@@ -311,6 +337,11 @@ fn memory_mib() -> (f64, f64) {
     (field("VmRSS:"), field("VmHWM:"))
 }
 
+/// File descriptors this process holds now.
+fn open_fds() -> usize {
+    std::fs::read_dir("/proc/self/fd").map_or(0, |d| d.count())
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -324,6 +355,12 @@ struct Summary {
     n: usize,
     rate_hz: f64,
     topics_per_car: usize,
+    nodes: usize,
+    threads: usize,
+    /// Open file descriptors after set-up, and per car (those the cars' nodes and publishers
+    /// added, divided by N).
+    fds: usize,
+    fds_per_car: f64,
     setup_s: f64,
     measured_s: f64,
     ticks_due: u64,
@@ -380,33 +417,49 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     let profile = qos(args.qos_depth);
     let duration_ns = (cycle.duration_s() * 1e9).round() as u64;
     let offset_step_ns = (args.offset_s * 1e9).round() as u64;
-    let mut cars = (0..args.n)
-        .map(|k| {
-            let offset = if duration_ns > 0 {
-                (k as u64 * offset_step_ns) % duration_ns
+    let fds_before_cars = open_fds();
+    // Kept alive: dropping a node removes it from the graph.
+    let mut nodes = Vec::new();
+    if args.nodes == Nodes::One {
+        nodes.push(create_node(&context, "/", "fleet")?);
+    }
+    let mut cars = Vec::with_capacity(args.n);
+    for k in 0..args.n {
+        let offset = if duration_ns > 0 {
+            (k as u64 * offset_step_ns) % duration_ns
+        } else {
+            0
+        };
+        let car = (|| {
+            if args.nodes == Nodes::Car {
+                nodes.push(create_node(&context, &format!("/car_{k}"), plant::NAME)?);
+            }
+            let node = nodes.last_mut().expect("a node");
+            create_car(node, k, &topics, &profile, &cycle, offset, &params)
+        })();
+        cars.push(car.map_err(|e| {
+            let hint = if format!("{e:?}").contains("Too many open files") {
+                format!(
+                    " (RustDDS holds about 2 file descriptors per publisher, and ros2-client \
+                     gives every node a parameter-events publisher; open-file limit {}: \
+                     publish fewer --topics, use --nodes one or run fewer cars)",
+                    open_files_limit()
+                )
             } else {
-                0
+                String::new()
             };
-            create_car(&context, k, &topics, &profile, &cycle, offset, &params).map_err(|e| {
-                let hint = if format!("{e:?}").contains("Too many open files") {
-                    format!(
-                        " (RustDDS holds about 2 file descriptors per publisher; open-file limit {}: \
-                         publish fewer --topics or run fewer cars)",
-                        open_files_limit()
-                    )
-                } else {
-                    String::new()
-                };
-                e.context(format!("car {k}{hint}"))
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+            e.context(format!("car {k}{hint}"))
+        })?);
+    }
+    let fds = open_fds();
+    let fds_per_car = fds.saturating_sub(fds_before_cars) as f64 / args.n as f64;
     let setup_s = setup_started.elapsed().as_secs_f64();
     eprintln!(
-        "[fleet] {} plants in /car_0 … /car_{}, {} topic(s) each, {} Hz, ROS_DOMAIN_ID {}{} (set up in {setup_s:.2} s)",
+        "[fleet] {} plants in /car_0 … /car_{}, {} topic(s) each, {} node(s), {} Hz, ROS_DOMAIN_ID {}{} (set up in {setup_s:.2} s, {fds} file descriptors)",
         args.n,
         args.n - 1,
         topics.len(),
+        nodes.len(),
         args.rate_hz,
         env.domain_id,
         if env.localhost_only { ", loopback only" } else { "" }
@@ -421,6 +474,19 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
     };
     let warmup_ticks = (args.warmup_s / dt_s).round() as u64;
     let end_ticks = (args.duration_s > 0.0).then(|| (args.duration_s / dt_s).round() as u64);
+    // More than one thread: the cars in `threads` groups, stepped and published in parallel.
+    let group_size = args.n.div_ceil(args.threads.max(1));
+    let pool = if args.threads > 1 {
+        Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(args.threads)
+                .thread_name(|i| format!("fleet-step-{i}"))
+                .build()
+                .context("cannot start the stepping threads")?,
+        )
+    } else {
+        None
+    };
     let mut shutdown = Box::pin(shutdown_signal());
     if args.rt_priority > 0 {
         set_realtime_priority(args.rt_priority)
@@ -478,14 +544,25 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         // A fleet this far behind has lost real time: like vehicle_plant, step every due tick
         // but publish only the latest state.
         let stamp_ns = ticker.origin_ns + due * tick_ns;
-        for car in &mut cars {
-            let mut ctx = StepContext::default();
-            for k in done..due {
-                ctx = car.step(&params, k * tick_ns, dt_s);
+        let step_group = |group: &mut [Car]| -> u64 {
+            group
+                .iter_mut()
+                .map(|car| {
+                    let mut ctx = StepContext::default();
+                    for k in done..due {
+                        ctx = car.step(&params, k * tick_ns, dt_s);
+                    }
+                    ctx.stamp_ns = stamp_ns;
+                    car.publish(&params, &ctx, &frames)
+                })
+                .sum()
+        };
+        msgs += match &pool {
+            None => step_group(&mut cars),
+            Some(pool) => {
+                pool.install(|| cars.par_chunks_mut(group_size).map(step_group).sum::<u64>())
             }
-            ctx.stamp_ns = stamp_ns;
-            msgs += car.publish(&params, &ctx, &frames);
-        }
+        };
         done = due;
         if measuring {
             work_us.push(woke.elapsed().as_secs_f64() * 1e6);
@@ -526,6 +603,10 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         n: args.n,
         rate_hz: args.rate_hz,
         topics_per_car: topics.len(),
+        nodes: nodes.len(),
+        threads: args.threads.max(1),
+        fds,
+        fds_per_car,
         setup_s,
         measured_s,
         ticks_due,
