@@ -36,7 +36,9 @@ use crate::model::{self, Inputs, Outputs, Params, Pedals, State};
 use crate::route::{Route, RouteCursor};
 use crate::sim::{ns_to_s, step_ns, Driver};
 
-use super::clock::{system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker};
+use super::clock::{
+    set_realtime_priority, system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker,
+};
 use super::limits::LimitLog;
 use super::msgs::{BatteryState, Clock, DriverCommand, Float64, Odometry, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
@@ -61,6 +63,15 @@ pub const LOOP: &str = "loop";
 pub const END_TIME_S: &str = "end_time_s";
 pub const LOCKSTEP_REPUBLISH_S: &str = "lockstep_republish_s";
 pub const SUMMARY_FILE: &str = "summary_file";
+/// SCHED_FIFO priority of the stepping loop on the wall clock (0: the ordinary scheduler).
+pub const RT_PRIORITY: &str = "rt_priority";
+
+fn rt_priority_check(v: &ParameterValue) -> Result<(), String> {
+    match v {
+        ParameterValue::Integer(p) if (0..=99).contains(p) => Ok(()),
+        other => Err(format!("must be an integer in 0..=99, got {other:?}")),
+    }
+}
 
 fn input_mode_check(v: &ParameterValue) -> Result<(), String> {
     match v {
@@ -110,6 +121,7 @@ pub fn parameters() -> Vec<NodeParam> {
         NodeParam::new(END_TIME_S, Double(0.0)).check(checks::non_negative),
         NodeParam::new(LOCKSTEP_REPUBLISH_S, Double(0.1)).check(checks::positive),
         NodeParam::new(SUMMARY_FILE, Str(String::new())),
+        NodeParam::new(RT_PRIORITY, Integer(0)).check(rt_priority_check),
     ]
 }
 
@@ -705,6 +717,13 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         let time = if use_sim_time {
             TimeSource::Sim(SimSchedule::default())
         } else {
+            // The DDS threads exist already: only this loop (and what it starts) goes real-time.
+            let priority = node.params.i64(RT_PRIORITY) as i32;
+            if priority > 0 {
+                if let Err(e) = set_realtime_priority(priority) {
+                    node.warn(&format!("rt_priority {priority}: {e}; stepping without it"));
+                }
+            }
             TimeSource::Wall(Ticker::start(plant.tick_ns))
         };
         run_real_time(&node, &mut plant, &pubs, &mut streams, time).await

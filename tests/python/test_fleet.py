@@ -70,3 +70,47 @@ def test_small_fleet_publishes_every_car_in_its_namespace(spawn, probe):
     summary = json.loads(child.stdout().strip().splitlines()[-1])
     assert summary["n"] == N and summary["topics_per_car"] == 9
     assert summary["ticks_done"] > 0 and summary["publish_errors"] == 0
+
+
+def test_one_node_fleet_keeps_the_car_topics_and_fewer_descriptors(spawn, probe):
+    """`--nodes one`: a single node /fleet publishes every car's /car_k/… topics (no node per
+    car), and the cars cost at most two file descriptors per publisher — not the two more of a
+    parameter-events writer per node that `--nodes car` takes (20 per car at 9 topics)."""
+    from std_msgs.msg import Float64
+
+    fleet = node_binaries()["vehicle_plant"].parent / "fleet"
+    assert fleet.is_file(), f"{fleet} not built (cargo build --release --bins)"
+    child = spawn(
+        [fleet, "--n", N, "--nodes", "one", "--threads", 2, "--duration-s", 0, "--warmup-s", 0],
+        timeout=90.0,
+        name="fleet-one-node",
+    )
+    probe.wait_for_node("fleet", "/")
+    wait_until(
+        lambda: all(
+            len(probe.node.get_publishers_info_by_topic(f"/car_{k}/{t}")) == 1
+            for k in range(N)
+            for t in TOPICS
+        ),
+        20.0,
+        lambda: f"one publisher on each car's {sorted(TOPICS)}: {child.output()}",
+    )
+    for k in range(N):
+        for t in TOPICS:
+            (info,) = probe.node.get_publishers_info_by_topic(f"/car_{k}/{t}")
+            assert (info.node_name, info.node_namespace) == ("fleet", "/"), (k, t, info)
+    nodes = probe.node.get_node_names_and_namespaces()
+    assert not any(ns.startswith("/car_") for _, ns in nodes), nodes
+
+    speeds = [probe.subscribe(Float64, f"/car_{k}/vehicle/speed") for k in range(N)]
+    wait_until(
+        lambda: all(r.count() >= 20 for r in speeds),
+        20.0,
+        "20 messages on every car's vehicle/speed",
+    )
+    child.kill()
+    assert child.proc.returncode == 0, child.output()
+    summary = json.loads(child.stdout().strip().splitlines()[-1])
+    assert summary["nodes"] == 1 and summary["threads"] == 2, summary
+    assert summary["fds_per_car"] <= 2 * summary["topics_per_car"] + 1, summary
+    assert summary["ticks_done"] > 0 and summary["publish_errors"] == 0, summary
