@@ -52,8 +52,10 @@ pub struct Ticker {
 
 /// Periods up to this get a spin lead by default [ns].
 pub const SPIN_BELOW_PERIOD_NS: u64 = 2_000_000;
-/// The default lead for those periods [ns]: about the p99 of the timer's wake-up latency at
-/// 1 kHz; at 1 kHz it costs at most 10 % of a core.
+/// The default lead for those periods [ns]: the timer's wake-up latency measured at 1 kHz in
+/// this VM is ≈ 55 µs at p50 and 110–230 µs at p99 (SCHED_FIFO, load 4–9), so this covers most
+/// wake-ups; at 1 kHz it costs at most 10 % of a core (measured: `fleet --n 1` 12–13 % of a
+/// core with it, 8–10 % without; vehicle_plant's CPU was unchanged within noise).
 pub const DEFAULT_LEAD_NS: u64 = 100_000;
 
 impl Ticker {
