@@ -22,10 +22,11 @@ ROS_PY="${EV_PLANT_VENV:-${XDG_CACHE_HOME:-$HOME/.cache}/ev_plant/venv}/bin/pyth
 JITTER_S="${BENCH_JITTER_S:-$((QUICK ? 10 : 60))}"
 CPU_S="${BENCH_CPU_S:-$((QUICK ? 5 : 10))}"
 FLEET_S="${BENCH_FLEET_S:-$((QUICK ? 6 : 10))}"
-# N, or N:TOPICS (a --topics list): 1000 plants with all nine topics need more file descriptors
-# than this machine allows (RustDDS: about 2 per publisher, limit 20 000), so 1000 also runs with
-# vehicle/state alone.
-SIZES="${BENCH_FLEET_SIZES:-1 10 100 300 1000 1000:vehicle/state}"
+# N, N:TOPICS (a --topics list) or N:TOPICS:one (`--nodes one --threads 2`: one node /fleet for
+# every car, 2 fds per publisher instead of 20 per car, the cars stepped in 2 groups). 1000 plants
+# with all nine topics and a node each need more file descriptors than this machine allows
+# (limit 20 000); 1000:all:one fits.
+SIZES="${BENCH_FLEET_SIZES:-1 10 100 300 1000 1000:vehicle/state 1000:all:one}"
 LOG="$BENCH_OUT/online-logs"
 rm -rf "$LOG" # nothing from an earlier run may be read as this run's result
 mkdir -p "$LOG"
@@ -138,13 +139,15 @@ cmd "$ROS_PY benches/rclpy_plant.py --lockstep --cycle SEGMENT --summary F & $RO
 
 # --- the fleet -----------------------------------------------------------------------------------
 for spec in $SIZES; do
-    n=${spec%%:*}
-    topics=all
-    [[ "$spec" == *:* ]] && topics=${spec#*:}
-    tag="$n-${topics//\//_}"
-    stage "fleet: $n plant(s) at 100 Hz, topics $topics, ${FLEET_S} s after a 3 s warm-up"
-    if timeout 600 "$BENCH_BIN/fleet" --n "$n" --topics "$topics" --rate-hz 100 --duration-s "$((FLEET_S + 3))" \
-        --warmup-s 3 --summary "$LOG/fleet-$tag.json" > /dev/null 2> "$LOG/fleet-$tag.err"; then
+    IFS=: read -r n topics nodes <<< "$spec"
+    topics=${topics:-all}
+    layout=()
+    [[ "$nodes" == one ]] && layout=(--nodes one --threads 2)
+    tag="$n-${topics//\//_}${nodes:+-$nodes}"
+    stage "fleet: $n plant(s) at 100 Hz, topics $topics ${layout[*]}, ${FLEET_S} s after a 3 s warm-up"
+    if timeout 600 "$BENCH_BIN/fleet" --n "$n" --topics "$topics" "${layout[@]}" --rate-hz 100 \
+        --duration-s "$((FLEET_S + 3))" --warmup-s 3 --summary "$LOG/fleet-$tag.json" > /dev/null \
+        2> "$LOG/fleet-$tag.err"; then
         record fleet "$(cat "$LOG/fleet-$tag.json")"
     else
         why=$(grep -v '^\[fleet\] [0-9]* plants' "$LOG/fleet-$tag.err" | tail -n 2 \
@@ -152,4 +155,4 @@ for spec in $SIZES; do
         record fleet_failed "{\"n\": $n, \"topics\": \"$topics\", \"why\": $why}"
     fi
 done
-cmd "$BENCH_BIN/fleet --n N --topics T --rate-hz 100 --duration-s $((FLEET_S + 3)) --warmup-s 3 --summary F   # N[:T] = $SIZES"
+cmd "$BENCH_BIN/fleet --n N --topics T --rate-hz 100 --duration-s $((FLEET_S + 3)) --warmup-s 3 --summary F   # N[:T[:one]] = $SIZES; :one adds --nodes one --threads 2"

@@ -269,16 +269,19 @@ def online(k, t: Table, notes: list):
         t.section("fleet: N plants in one process (`fleet`), 100 Hz, no subscriber")
     for f in fleet:
         t.row(
-            f"N = {f['n']}, {f['topics_per_car']} topic(s) each: CPU per plant · p99 abs(period − 10 ms) · msgs/s · RSS",
+            f"N = {f['n']}, {f['topics_per_car']} topic(s) each"
+            + (f", {f['nodes']} node(s), {f['threads']} thread(s)" if f.get("nodes", f["n"]) != f["n"] else "")
+            + ": CPU per plant · p99 abs(period − 10 ms) · msgs/s · RSS",
             f"{f['cpu_per_plant_pct']:.3g} % · {f['jitter_p99_us']:.0f} µs · {fmt(f['msgs_per_s'])} · {f['rss_mib']:.0f} MiB",
-            f"tick work p99 {f['tick_work_p99_us'] / 1000:.2g} ms; setup {f['setup_s']:.1f} s",
+            f"tick work p99 {f['tick_work_p99_us'] / 1000:.2g} ms; setup {f['setup_s']:.1f} s"
+            + (f"; {f['fds_per_car']:.1f} fds per car" if "fds_per_car" in f else ""),
             "kept up" if f["kept_up"] else f"behind: max {f['max_backlog_ticks']} ticks, {f['late_ticks']} late",
             "1000 plants keep up" if f["n"] == 1000 else "",
             f["kept_up"] if f["n"] == 1000 else None,
         )
         if f["n"] == 1000 and f["topics_per_car"] < 9:
-            notes.append(f"Fleet: 1000 plants ran with {f['topics_per_car']} topic(s) each; with all nine they "
-                         "need more file descriptors than this machine's limit (see the failed row).")
+            notes.append(f"Fleet: 1000 plants ran with {f['topics_per_car']} topic(s) each; with all nine and a "
+                         "node per car they need more file descriptors than this machine's limit.")
     for f in k.get("fleet_failed", []):
         t.row(f"N = {f['n']}, topics {f['topics']}", "**failed**: " + f["why"].strip().replace("\n", " ")[:200],
               target="1000 plants keep up" if f["n"] == 1000 else "", met=False if f["n"] == 1000 else None)
