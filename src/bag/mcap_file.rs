@@ -372,8 +372,9 @@ impl McapFile {
         c.u32(map.len() as u32);
         c.extend_from_slice(&map);
         c.close_record(record);
-        let bytes = self.channels[start..].to_vec();
-        self.chunk.records.extend_from_slice(&bytes);
+        self.chunk
+            .records
+            .extend_from_slice(&self.channels[start..]);
         self.channel_counts.push(0);
         id
     }

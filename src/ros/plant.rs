@@ -147,6 +147,18 @@ const BATTERY_CURRENT: (&str, u16) = ("battery/current", 1 << 6);
 const BATTERY_SOC: (&str, u16) = ("battery/soc", 1 << 7);
 const BATTERY_STATE: (&str, u16) = ("battery/state", 1 << 8);
 const CLOCK: (&str, u16) = ("/clock", 1 << 9);
+const TOPICS: [(&str, u16); 10] = [
+    CLOCK,
+    STATE,
+    ODOM,
+    SPEED,
+    MOTOR_TORQUE,
+    MOTOR_SPEED,
+    BATTERY_VOLTAGE,
+    BATTERY_CURRENT,
+    BATTERY_SOC,
+    BATTERY_STATE,
+];
 
 /// The writers that refused a message in one publish round (bits of the topic constants).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -158,22 +170,11 @@ impl Refused {
     }
 
     fn names(self) -> Vec<&'static str> {
-        [
-            CLOCK,
-            STATE,
-            ODOM,
-            SPEED,
-            MOTOR_TORQUE,
-            MOTOR_SPEED,
-            BATTERY_VOLTAGE,
-            BATTERY_CURRENT,
-            BATTERY_SOC,
-            BATTERY_STATE,
-        ]
-        .into_iter()
-        .filter(|&t| self.has(t))
-        .map(|t| t.0)
-        .collect()
+        TOPICS
+            .into_iter()
+            .filter(|&t| self.has(t))
+            .map(|t| t.0)
+            .collect()
     }
 }
 

@@ -27,7 +27,7 @@ pub fn parameter() -> NodeParam {
 pub struct StallWatch {
     /// When the current run of refused rounds began.
     since: Option<Instant>,
-    pub limit: Duration,
+    limit: Duration,
 }
 
 impl StallWatch {

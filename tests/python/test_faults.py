@@ -42,8 +42,8 @@ def msg_types():
     return DriverCommand, VehicleState, Log
 
 
-def spawn_peer(spawn, venv_python, *args, name: str, timeout: float = 90.0):
-    return spawn([venv_python, PEER, *args], name=name, timeout=timeout)
+def spawn_peer(spawn, venv_python, *args, name: str, timeout: float = 90.0, **popen_kw):
+    return spawn([venv_python, PEER, *args], name=name, timeout=timeout, **popen_kw)
 
 
 def wait_for_line(child, text: str, timeout: float = DISCOVERY_TIMEOUT_S):
@@ -476,7 +476,7 @@ def frozen_listener(spawn, venv_python, tmp_path, topic: str):
     profile.write_text(LONG_LEASE_PROFILE)
     env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": str(profile),
            "FASTDDS_DEFAULT_PROFILES_FILE": str(profile)}
-    return spawn([venv_python, PEER, "subscribe", "--topic", topic], name="listener", timeout=220, env=env)
+    return spawn_peer(spawn, venv_python, "subscribe", "--topic", topic, name="listener", timeout=220, env=env)
 
 
 @pytest.mark.timeout(240)
