@@ -184,14 +184,15 @@ pub struct Outputs {
 }
 
 /// A pedal value the model can use: NaN/inf become 0, the rest is clamped into [0, 1].
-#[inline]
+#[inline(always)]
 fn sanitize_pedal(value: f64) -> (f64, bool) {
-    if !value.is_finite() {
-        (0.0, true)
-    } else if !(0.0..=1.0).contains(&value) {
-        (value.clamp(0.0, 1.0), true)
-    } else {
+    // The usual pedal first: one range test (false for NaN), then the rare repairs.
+    if (0.0..=1.0).contains(&value) {
         (value, false)
+    } else if !value.is_finite() {
+        (0.0, true)
+    } else {
+        (value.clamp(0.0, 1.0), true)
     }
 }
 
@@ -261,10 +262,8 @@ fn battery_draw(
     ecm_source: Option<&ecm::StepSource>,
     pack_power_w: f64,
     dt_s: f64,
+    filter_gain: f64,
 ) -> BatteryStep {
-    let filter_gain = state
-        .battery_filter
-        .gain(dt_s, battery_params.current_filter_tau_s);
     match ecm_source {
         None => battery::step(
             battery_params,
@@ -296,6 +295,9 @@ pub fn step_battery(
     dt_s: f64,
 ) -> BatteryStep {
     let (cell_voc, max_pack_power_w, source) = battery_source(&params.battery, state, dt_s);
+    let filter_gain = state
+        .battery_filter
+        .gain(dt_s, params.battery.current_filter_tau_s);
     battery_draw(
         &params.battery,
         state,
@@ -303,6 +305,7 @@ pub fn step_battery(
         source.as_ref(),
         pack_power_w.min(max_pack_power_w),
         dt_s,
+        filter_gain,
     )
 }
 
@@ -310,12 +313,52 @@ pub fn step_battery(
 /// losses are not proportional to the torque; constants need one).
 const BATTERY_LIMIT_PASSES: usize = 8;
 
+/// What [`step`] needs besides the parameters that depends only on them and `dt`: a loop with
+/// a fixed step computes it once ([`Prepared::new`]) instead of checking a cache every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prepared {
+    pub dt_s: f64,
+    /// `1 − exp(−dt/τ)` of the battery's `i*` filter.
+    pub battery_filter_gain: f64,
+}
+
+impl Prepared {
+    pub fn new(params: &Params, dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            battery_filter_gain: low_pass_gain(dt_s, params.battery.current_filter_tau_s),
+        }
+    }
+}
+
 /// Advance the plant by `dt_s` (> 0). Forces are evaluated at the start of the step and held
 /// over it; displacement is exact for constant acceleration, and shaft power is torque times the
 /// mean motor speed over the step, so the energy ledger closes to rounding.
 // Always inlined: one call site per loop, and the caller drops the outputs it does not read.
 #[inline(always)]
 pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> Outputs {
+    // A caller whose dt or parameters may change between steps: the gain comes from the cache
+    // (the same value `Prepared::new` computes).
+    let battery_filter_gain = state
+        .battery_filter
+        .gain(dt_s, params.battery.current_filter_tau_s);
+    let prepared = Prepared {
+        dt_s,
+        battery_filter_gain,
+    };
+    step_prepared(params, &prepared, state, inputs)
+}
+
+/// [`step`] with the per-run constants computed by the caller; `prepared` must come from
+/// `Prepared::new(params, dt_s)` for these `params`.
+#[inline(always)]
+pub fn step_prepared(
+    params: &Params,
+    prepared: &Prepared,
+    state: &mut State,
+    inputs: &Inputs,
+) -> Outputs {
+    let dt_s = prepared.dt_s;
     let vehicle = &params.vehicle;
     let motor = &params.motor;
     let battery_params = &params.battery;
@@ -456,6 +499,7 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
         ecm_source.as_ref(),
         pack_power_w,
         dt_s,
+        prepared.battery_filter_gain,
     );
 
     // Ledger: every term is force × the same displacement, or power × dt.

@@ -57,6 +57,24 @@ impl MotorParams {
     /// speed changes little between steps, so this is O(1) where a bisection would mispredict.
     #[inline(always)]
     pub fn envelope_torque_from(&self, speed_rpm: f64, cursor: &mut TableCursor) -> f64 {
+        // Most steps stay in the segment of the previous one: interpolate there directly (the
+        // same arithmetic as the search below), without its end checks and bounds checks.
+        let lo = cursor.index;
+        if let (Some(&[rpm_lo, rpm_hi]), Some(&[nm_lo, nm_hi])) = (
+            self.torque_curve_rpm.get(lo..lo + 2),
+            self.torque_curve_nm.get(lo..lo + 2),
+        ) {
+            if rpm_lo < speed_rpm && speed_rpm <= rpm_hi {
+                let w = (speed_rpm - rpm_lo) / (rpm_hi - rpm_lo);
+                return nm_lo + w * (nm_hi - nm_lo);
+            }
+        }
+        self.envelope_torque_search(speed_rpm, cursor)
+    }
+
+    /// [`Self::envelope_torque_from`] where the speed left the cursor's segment.
+    #[inline(never)]
+    fn envelope_torque_search(&self, speed_rpm: f64, cursor: &mut TableCursor) -> f64 {
         let rpm = &self.torque_curve_rpm;
         let nm = &self.torque_curve_nm;
         let n = rpm.len();
@@ -87,16 +105,18 @@ impl MotorParams {
     }
 
     /// [`Self::available_torque_nm`] with a search cursor.
-    #[inline]
+    #[inline(always)]
     pub fn available_torque_from(
         &self,
         speed_rpm: f64,
         cursor: &mut TableCursor,
     ) -> (f64, EnvelopeRegion) {
-        if speed_rpm > self.max_speed_rpm() {
+        let env = self.envelope_torque_from(speed_rpm, cursor);
+        // Above the table the envelope is 0; the table's speeds are finite, so a speed that
+        // compares greater is exactly the over-speed case (checked only when the torque is 0).
+        if env == 0.0 && speed_rpm > self.max_speed_rpm() {
             return (0.0, EnvelopeRegion::OverSpeed);
         }
-        let env = self.envelope_torque_from(speed_rpm, cursor);
         if env >= self.max_torque_nm {
             (self.max_torque_nm, EnvelopeRegion::Torque)
         } else {
