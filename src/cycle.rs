@@ -375,6 +375,24 @@ impl CycleCursor {
     /// Reference speed [m/s] and grade [rad] at `t_s`, clamped to the ends of the trace.
     #[inline(always)]
     pub fn sample(&mut self, cycle: &Cycle, t_s: f64) -> (f64, f64) {
+        // Most samples fall strictly inside the segment of the previous one: interpolate there
+        // (the same arithmetic as below) without the search, end cases and bounds checks.
+        let i = self.index;
+        if let (Some(&[t_lo, t_hi]), Some(&[v_lo, v_hi])) =
+            (cycle.time_s.get(i..i + 2), cycle.speed_mps.get(i..i + 2))
+        {
+            if t_lo < t_s && t_s < t_hi {
+                let grade = cycle.grade_rad.as_ref().map_or(0.0, |g| g[i]);
+                let w = (t_s - t_lo) / (t_hi - t_lo);
+                return (v_lo + w * (v_hi - v_lo), grade);
+            }
+        }
+        self.sample_search(cycle, t_s)
+    }
+
+    /// [`Self::sample`] where `t_s` left the cursor's segment.
+    #[inline(never)]
+    fn sample_search(&mut self, cycle: &Cycle, t_s: f64) -> (f64, f64) {
         let t = &cycle.time_s;
         let last = t.len() - 1;
         if self.index > last || t[self.index] > t_s {

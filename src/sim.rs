@@ -54,6 +54,13 @@ pub fn ns_to_s(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
 
+/// [`ns_to_s`] of a count that fits an `i64`: the same value (the conversion to f64 rounds the
+/// same integer), in one instruction where the unsigned conversion of x86-64 takes several.
+#[inline]
+pub fn ns_to_s_signed(ns: i64) -> f64 {
+    ns as f64 * 1e-9
+}
+
 /// One step as the observer sees it: the state at `t_s` (the end of the step) and the
 /// reference at that same time.
 #[derive(Debug, Clone, Copy)]
@@ -210,11 +217,30 @@ impl Tally {
                 self.off.no_limit_s += dt_s;
             }
         }
-        self.peak_torque = self.peak_torque.max(out.motor_torque_nm);
-        self.min_torque = self.min_torque.min(out.motor_torque_nm);
-        self.peak_current = self.peak_current.max(out.battery.pack_current_a);
-        self.min_voltage = self.min_voltage.min(out.battery.pack_voltage_v);
+        // `if x > peak` rather than `f64::max`: the extremes start non-NaN and a NaN sample
+        // leaves them as they are, so this is what `max`/`min` return here, without their
+        // NaN-handling instructions.
+        raise_to(&mut self.peak_torque, out.motor_torque_nm);
+        lower_to(&mut self.min_torque, out.motor_torque_nm);
+        raise_to(&mut self.peak_current, out.battery.pack_current_a);
+        lower_to(&mut self.min_voltage, out.battery.pack_voltage_v);
         self.sanitized += u64::from(out.inputs_sanitized);
+    }
+}
+
+/// `*peak = max(*peak, x)` for a `*peak` that is not NaN (a NaN `x` leaves it).
+#[inline(always)]
+fn raise_to(peak: &mut f64, x: f64) {
+    if x > *peak {
+        *peak = x;
+    }
+}
+
+/// `*low = min(*low, x)` for a `*low` that is not NaN (a NaN `x` leaves it).
+#[inline(always)]
+fn lower_to(low: &mut f64, x: f64) {
+    if x < *low {
+        *low = x;
     }
 }
 
@@ -278,6 +304,17 @@ pub fn run(
     let duration_ns = (duration * 1e9).round() as u64;
     let steps_per_lap = duration_ns.div_ceil(dt_ns);
     let soc_start = state.battery.soc;
+    // Per-run constants, computed here once rather than checked in caches every step (the same
+    // values `Driver::command` and `model::step` would use).
+    let prepared = model::Prepared::new(params, dt);
+    let pedal_scales = params.pedal_scales();
+    let driver_gain = model::low_pass_gain(dt, params.driver.derivative_filter_tau_s);
+    // Step times are converted from signed nanoseconds (see `ns_to_s_signed`); a lap of 2⁶³ ns
+    // (292 years) is not a cycle.
+    assert!(
+        i64::try_from(duration_ns).is_ok(),
+        "cycle longer than 292 years"
+    );
     let mut lap = 0u32;
     let mut driven_range_km = None;
     let mut sim_time_s = 0.0;
@@ -285,7 +322,15 @@ pub fn run(
     'laps: loop {
         let (mut reference, mut grade) = cursor.sample(cycle, t0);
         for k in 0..steps_per_lap {
-            let pedals = driver.command(params, reference, state.speed_mps, dt);
+            let pedals = driver::command(
+                &params.driver,
+                &pedal_scales,
+                &mut driver.state,
+                reference,
+                state.speed_mps,
+                dt,
+                driver_gain,
+            );
             let distance_before = state.distance_m;
             if cycle.route.is_some() {
                 // Where the vehicle is, not when: the step starts at this distance.
@@ -296,8 +341,10 @@ pub fn run(
                 brake: pedals.brake,
                 grade_rad: grade,
             };
-            let outputs = model::step(params, &mut state, &inputs, dt);
-            let t_lap = t0 + ns_to_s(((k + 1) * dt_ns).min(duration_ns));
+            let outputs = model::step_prepared(params, &prepared, &mut state, &inputs);
+            let lap_ns = ((k + 1) * dt_ns).min(duration_ns);
+            // lap_ns ≤ duration_ns fits an i64 (checked above).
+            let t_lap = t0 + ns_to_s_signed(lap_ns as i64);
             (reference, grade) = cursor.sample(cycle, t_lap);
             let error_kmh = (reference - state.speed_mps) * 3.6;
             let t_s = f64::from(lap) * duration + (t_lap - t0);
