@@ -47,6 +47,13 @@ pub struct PedalScales {
     pub effective_mass_kg: f64,
 }
 
+/// `a.is_finite() && b.is_finite()` in four float instructions: `x − x` is +0 for every finite
+/// `x` and NaN for ±inf and NaN (the integer tests of `is_finite` take twice as many).
+#[inline(always)]
+fn both_finite(a: f64, b: f64) -> bool {
+    (a - a) + (b - b) == 0.0
+}
+
 /// One driver decision for the step that starts now. `filter_gain = 1 − exp(−dt/τ_d)`.
 #[inline]
 pub fn command(
@@ -58,7 +65,7 @@ pub fn command(
     dt_s: f64,
     filter_gain: f64,
 ) -> Pedals {
-    if !(reference_mps.is_finite() && speed_mps.is_finite()) {
+    if !both_finite(reference_mps, speed_mps) {
         // A bad reference must not poison the controller's memory.
         return Pedals::default();
     }

@@ -196,6 +196,17 @@ fn sanitize_pedal(value: f64) -> (f64, bool) {
     }
 }
 
+/// `number.min(b)` where `number` is never NaN (a sanitized pedal's torque, a validated
+/// parameter): the value `f64::min` gives there, including which zero, without its NaN select.
+#[inline(always)]
+fn min_of_number(number: f64, b: f64) -> f64 {
+    if b < number {
+        b
+    } else {
+        number
+    }
+}
+
 /// Motion over one step under constant forces: end speed, displacement and acceleration.
 /// Resisting forces (`resist_n ≥ 0`) only oppose motion: from rest the vehicle moves only when
 /// `drive_n` beats them, and it never goes backwards (it stops within the step instead).
@@ -222,34 +233,32 @@ fn integrate_motion(
 }
 
 /// The cells as a source over a step: the open-circuit cell voltage, the pack's power limit, and
-/// for the ECM its mean-over-the-step Thevenin equivalent (the generic model's is V_oc behind R0).
+/// for the ECM (`ECM`, i.e. `battery.model: ecm`) its mean-over-the-step Thevenin equivalent
+/// (the generic model's is V_oc behind R0).
 #[inline(always)]
-fn battery_source(
+fn battery_source<const ECM: bool>(
     battery_params: &BatteryParams,
     state: &mut State,
     dt_s: f64,
 ) -> (f64, f64, Option<ecm::StepSource>) {
     let soc = state.battery.soc;
-    match battery_params.model {
-        BatteryModel::Generic => {
-            let it = battery_params.extracted_charge_ah(soc);
-            let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
-            let voc = battery_params.cell_open_circuit_voltage_at_v(
-                it,
-                state.battery.filtered_current_a,
-                exp_zone,
-            );
-            (voc, battery_params.max_pack_power_w(voc), None)
-        }
-        BatteryModel::Ecm => {
-            let source = battery_params.ecm.step_source(soc, &mut state.ecm, dt_s);
-            let max_w = battery::pack_power_limit_w(
-                battery_params.cells_total,
-                source.open_circuit_v,
-                source.resistance_ohm,
-            );
-            (source.open_circuit_v, max_w, Some(source))
-        }
+    if ECM {
+        let source = battery_params.ecm.step_source(soc, &mut state.ecm, dt_s);
+        let max_w = battery::pack_power_limit_w(
+            battery_params.cells_total,
+            source.open_circuit_v,
+            source.resistance_ohm,
+        );
+        (source.open_circuit_v, max_w, Some(source))
+    } else {
+        let it = battery_params.extracted_charge_ah(soc);
+        let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
+        let voc = battery_params.cell_open_circuit_voltage_at_v(
+            it,
+            state.battery.filtered_current_a,
+            exp_zone,
+        );
+        (voc, battery_params.max_pack_power_w(voc), None)
     }
 }
 
@@ -294,7 +303,10 @@ pub fn step_battery(
     pack_power_w: f64,
     dt_s: f64,
 ) -> BatteryStep {
-    let (cell_voc, max_pack_power_w, source) = battery_source(&params.battery, state, dt_s);
+    let (cell_voc, max_pack_power_w, source) = match params.battery.model {
+        BatteryModel::Generic => battery_source::<false>(&params.battery, state, dt_s),
+        BatteryModel::Ecm => battery_source::<true>(&params.battery, state, dt_s),
+    };
     let filter_gain = state
         .battery_filter
         .gain(dt_s, params.battery.current_filter_tau_s);
@@ -358,6 +370,22 @@ pub fn step_prepared(
     state: &mut State,
     inputs: &Inputs,
 ) -> Outputs {
+    // One copy of the step per cell model: the generic model's copy tests no model and carries
+    // no (empty) ECM source through the step.
+    match params.battery.model {
+        BatteryModel::Generic => step_cells::<false>(params, prepared, state, inputs),
+        BatteryModel::Ecm => step_cells::<true>(params, prepared, state, inputs),
+    }
+}
+
+/// [`step_prepared`] for one cell model (`ECM`: `battery.model: ecm`).
+#[inline(always)]
+fn step_cells<const ECM: bool>(
+    params: &Params,
+    prepared: &Prepared,
+    state: &mut State,
+    inputs: &Inputs,
+) -> Outputs {
     let dt_s = prepared.dt_s;
     let vehicle = &params.vehicle;
     let motor = &params.motor;
@@ -384,7 +412,8 @@ pub fn step_prepared(
     let soc = state.battery.soc;
     let battery_empty = soc <= battery_params.soc_min;
     let battery_full = soc >= battery_params.soc_max;
-    let (cell_voc, max_pack_power_w, ecm_source) = battery_source(battery_params, state, dt_s);
+    let (cell_voc, max_pack_power_w, ecm_source) =
+        battery_source::<ECM>(battery_params, state, dt_s);
 
     let mut limits = Limits {
         battery_empty,
@@ -395,7 +424,7 @@ pub fn step_prepared(
     // Motor torque demand, envelope and SOC limit (eq. 14).
     let demand_nm = accelerator * motor.max_torque_nm;
     let (available_nm, region) = motor.available_torque_from(rpm0, &mut state.envelope_cursor);
-    let mut torque_nm = demand_nm.min(available_nm);
+    let mut torque_nm = min_of_number(demand_nm, available_nm);
     // At (or beyond) the envelope the motor, not the pedal, sets the torque.
     if demand_nm > 0.0 && demand_nm >= available_nm {
         match region {
@@ -428,7 +457,7 @@ pub fn step_prepared(
     // Reciprocals of parameters: computed off the state's dependency chain, multiplied on it.
     let inverse_mass_per_kg = 1.0 / effective_mass_kg;
     let per_dt = 1.0 / dt_s;
-    let aux_w = params.auxiliary.power_w.min(max_pack_power_w);
+    let aux_w = min_of_number(params.auxiliary.power_w, max_pack_power_w);
 
     let mut tractive_n = transmission::tractive_force_n(vehicle, torque_nm);
     let (mut v1, mut distance_m, mut accel) = integrate_motion(
@@ -507,16 +536,25 @@ pub fn step_prepared(
     m.battery_j += pack_power_w * dt_s;
     m.auxiliary_j += aux_w * dt_s;
     m.traction_electrical_j += traction_electrical_w * dt_s;
-    m.motor_inverter_loss_j += (traction_electrical_w - traction_shaft_w) * dt_s
-        + (regen_shaft_w + regen_electrical_w) * dt_s;
-    m.drivetrain_loss_j += (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s
-        + (split.regen_force_n * distance_m - regen_shaft_w * dt_s);
+    let traction_inverter_loss_j = (traction_electrical_w - traction_shaft_w) * dt_s;
+    let traction_drivetrain_loss_j = (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s;
+    if brake > 0.0 {
+        m.motor_inverter_loss_j +=
+            traction_inverter_loss_j + (regen_shaft_w + regen_electrical_w) * dt_s;
+        m.drivetrain_loss_j +=
+            traction_drivetrain_loss_j + (split.regen_force_n * distance_m - regen_shaft_w * dt_s);
+        m.friction_brake_j += split.friction_force_n * distance_m;
+        m.regen_wheel_j += split.regen_force_n * distance_m;
+        m.regen_recovered_j += -regen_electrical_w * dt_s;
+    } else {
+        // No brake pedal: every braking term above is an exact ±0, and a sum that starts at +0
+        // is never −0, so leaving them out changes no bit of the ledger.
+        m.motor_inverter_loss_j += traction_inverter_loss_j;
+        m.drivetrain_loss_j += traction_drivetrain_loss_j;
+    }
     m.aero_j += aero_n * distance_m;
     m.rolling_j += rolling_n * distance_m;
     m.grade_j += grade_n * distance_m;
-    m.friction_brake_j += split.friction_force_n * distance_m;
-    m.regen_wheel_j += split.regen_force_n * distance_m;
-    m.regen_recovered_j += -regen_electrical_w * dt_s;
     m.kinetic_j += 0.5 * effective_mass_kg * (v1 * v1 - v0 * v0);
     m.battery_ohmic_j += battery_step.ohmic_loss_w * dt_s;
 
