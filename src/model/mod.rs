@@ -502,23 +502,33 @@ fn step_cells<const ECM: bool>(
         traction_electrical_w = traction_electrical_w.min(traction_budget_w.max(0.0));
     }
 
-    // The regen limit was set at the step's start speed; a vehicle that speeds up while braking
-    // (downhill) would push more than the limit through the motor at the mean speed. Friction
-    // takes that excess: the total brake force, and so the motion, stay as integrated.
-    let mean_motor_speed_radps = distance_m * shaft_angle_per_m * per_dt;
-    if split.cap_regen_power(
-        vehicle,
-        mean_motor_speed_radps,
-        params.brakes.max_regen_power_w,
-    ) {
-        limits.regen_power = true;
-    }
-    let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
-    let regen_electrical_w = motor.electrical_power_at_w(
-        -regen_shaft_w,
-        transmission::radps_to_rpm(mean_motor_speed_radps),
-        split.regen_shaft_torque_nm,
-    );
+    // Only a brake pedal puts regen through the motor. Without one the split is all +0, its cap
+    // cannot bind, and the regen powers are the exact zeros the braking branch would give (+0 at
+    // the shaft, ±0 electrical): every sum below that adds them is the same without them.
+    let braking = brake > 0.0;
+    let (regen_shaft_w, regen_electrical_w) = if braking {
+        // The regen limit was set at the step's start speed; a vehicle that speeds up while
+        // braking (downhill) would push more than the limit through the motor at the mean speed.
+        // Friction takes that excess: the total brake force, and so the motion, stay as
+        // integrated.
+        let mean_motor_speed_radps = distance_m * shaft_angle_per_m * per_dt;
+        if split.cap_regen_power(
+            vehicle,
+            mean_motor_speed_radps,
+            params.brakes.max_regen_power_w,
+        ) {
+            limits.regen_power = true;
+        }
+        let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
+        let regen_electrical_w = motor.electrical_power_at_w(
+            -regen_shaft_w,
+            transmission::radps_to_rpm(mean_motor_speed_radps),
+            split.regen_shaft_torque_nm,
+        );
+        (regen_shaft_w, regen_electrical_w)
+    } else {
+        (0.0, -0.0)
+    };
     let pack_power_w = traction_electrical_w + regen_electrical_w + aux_w;
 
     let battery_step = battery_draw(
@@ -538,7 +548,7 @@ fn step_cells<const ECM: bool>(
     m.traction_electrical_j += traction_electrical_w * dt_s;
     let traction_inverter_loss_j = (traction_electrical_w - traction_shaft_w) * dt_s;
     let traction_drivetrain_loss_j = (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s;
-    if brake > 0.0 {
+    if braking {
         m.motor_inverter_loss_j +=
             traction_inverter_loss_j + (regen_shaft_w + regen_electrical_w) * dt_s;
         m.drivetrain_loss_j +=
