@@ -22,6 +22,17 @@ fn golden_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
 }
 
+/// The JSON summary's lines but `wall_time_s`. Compared as text: a parse and re-print of the
+/// JSON could itself move a last digit.
+fn summary_without_wall_time(json: &Path) -> String {
+    std::fs::read_to_string(json)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("\"wall_time_s\""))
+        .map(|l| format!("{l}\n"))
+        .collect()
+}
+
 /// Run `ev_plant simulate ARGS --csv --json` and compare against `tests/golden/NAME.*`.
 fn assert_golden(name: &str, args: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
@@ -41,13 +52,7 @@ fn assert_golden(name: &str, args: &[&str]) {
         fnv1a64(&csv_bytes),
         csv_bytes.iter().filter(|&&b| b == b'\n').count()
     );
-    // Compared as text: a parse and re-print of the JSON could itself move a last digit.
-    let summary_text: String = std::fs::read_to_string(&json)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim_start().starts_with("\"wall_time_s\""))
-        .map(|l| format!("{l}\n"))
-        .collect();
+    let summary_text = summary_without_wall_time(&json);
 
     let hash_path = golden_dir().join(format!("{name}.csv.fnv1a64"));
     let summary_path = golden_dir().join(format!("{name}.summary.txt"));
@@ -57,6 +62,21 @@ fn assert_golden(name: &str, args: &[&str]) {
         return;
     }
     let expected_summary = std::fs::read_to_string(&summary_path).unwrap();
+    // Without per-step output `simulate` runs its own instance of the loop (the fast one): its
+    // summary must be the golden one too.
+    let json_only = dir.path().join("run_no_csv.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_ev_plant"))
+        .arg("simulate")
+        .args(args)
+        .args(["--json", json_only.to_str().unwrap(), "-q"])
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        summary_without_wall_time(&json_only),
+        summary_text,
+        "{name}: the run without --csv summarizes differently from the run with it"
+    );
     // The summary first: when it differs it says where; the hash only says that.
     let differing: Vec<String> = summary_text
         .lines()

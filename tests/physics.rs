@@ -581,3 +581,38 @@ fn regen_power_limit_holds_when_speeding_up_downhill_while_braking() {
     }
     assert!(state.ledger.closure_error() < 1e-9);
 }
+
+/// `step` (gain from the state's cache) and `step_prepared` (gain computed once) are one model:
+/// bit-identical outputs and states over a drive with launches, braking and the battery limit.
+#[test]
+fn step_and_step_prepared_are_bit_identical() {
+    for p in [
+        safari(),
+        with(&["battery.cell_r0_ohm=0.25"]),
+        with(&["battery.model=ecm"]),
+    ] {
+        let dt = 0.01;
+        let prepared = model::Prepared::new(&p, dt);
+        let (mut a, mut b) = (State::new(&p), State::new(&p));
+        for k in 0..6000u32 {
+            let phase = (k / 500) % 4;
+            let inputs = Inputs {
+                accelerator: if phase < 2 { 1.0 } else { 0.0 },
+                brake: if phase == 3 { 0.4 } else { 0.0 },
+                grade_rad: if phase == 1 { 0.03 } else { 0.0 },
+            };
+            let out_a = model::step(&p, &mut a, &inputs, dt);
+            let out_b = model::step_prepared(&p, &prepared, &mut b, &inputs);
+            assert_eq!(format!("{out_a:?}"), format!("{out_b:?}"), "step {k}");
+            // (`step` also fills the state's gain cache, which `step_prepared` does not use.)
+            let physical = |s: &State| {
+                format!(
+                    "{:?}",
+                    (s.speed_mps, s.distance_m, s.battery, s.ledger, s.ecm)
+                )
+            };
+            assert_eq!(physical(&a), physical(&b), "step {k}");
+        }
+        assert!(a.distance_m > 100.0 && a.ledger.regen_recovered_j > 0.0);
+    }
+}

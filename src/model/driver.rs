@@ -50,6 +50,7 @@ pub struct PedalScales {
 /// `a.is_finite() && b.is_finite()` in four float instructions: `x − x` is +0 for every finite
 /// `x` and NaN for ±inf and NaN (the integer tests of `is_finite` take twice as many).
 #[inline(always)]
+#[allow(clippy::eq_op)] // x − x is the test here, not a way of writing 0
 fn both_finite(a: f64, b: f64) -> bool {
     (a - a) + (b - b) == 0.0
 }
@@ -102,5 +103,21 @@ pub fn command(
         }
     } else {
         Pedals::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::both_finite;
+
+    #[test]
+    fn both_finite_is_is_finite_of_both() {
+        let values = [0.0, -0.0, 1.5, -3e300, f64::MAX, f64::MIN_POSITIVE, 5e-324];
+        let bad = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        for &a in values.iter().chain(&bad) {
+            for &b in values.iter().chain(&bad) {
+                assert_eq!(both_finite(a, b), a.is_finite() && b.is_finite(), "{a} {b}");
+            }
+        }
     }
 }
