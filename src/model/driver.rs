@@ -47,6 +47,14 @@ pub struct PedalScales {
     pub effective_mass_kg: f64,
 }
 
+/// `a.is_finite() && b.is_finite()` in four float instructions: `x − x` is +0 for every finite
+/// `x` and NaN for ±inf and NaN (the integer tests of `is_finite` take twice as many).
+#[inline(always)]
+#[allow(clippy::eq_op)] // x − x is the test here, not a way of writing 0
+fn both_finite(a: f64, b: f64) -> bool {
+    (a - a) + (b - b) == 0.0
+}
+
 /// One driver decision for the step that starts now. `filter_gain = 1 − exp(−dt/τ_d)`.
 #[inline]
 pub fn command(
@@ -58,7 +66,7 @@ pub fn command(
     dt_s: f64,
     filter_gain: f64,
 ) -> Pedals {
-    if !(reference_mps.is_finite() && speed_mps.is_finite()) {
+    if !both_finite(reference_mps, speed_mps) {
         // A bad reference must not poison the controller's memory.
         return Pedals::default();
     }
@@ -95,5 +103,21 @@ pub fn command(
         }
     } else {
         Pedals::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::both_finite;
+
+    #[test]
+    fn both_finite_is_is_finite_of_both() {
+        let values = [0.0, -0.0, 1.5, -3e300, f64::MAX, f64::MIN_POSITIVE, 5e-324];
+        let bad = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        for &a in values.iter().chain(&bad) {
+            for &b in values.iter().chain(&bad) {
+                assert_eq!(both_finite(a, b), a.is_finite() && b.is_finite(), "{a} {b}");
+            }
+        }
     }
 }

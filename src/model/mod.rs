@@ -184,14 +184,26 @@ pub struct Outputs {
 }
 
 /// A pedal value the model can use: NaN/inf become 0, the rest is clamped into [0, 1].
-#[inline]
+#[inline(always)]
 fn sanitize_pedal(value: f64) -> (f64, bool) {
-    if !value.is_finite() {
-        (0.0, true)
-    } else if !(0.0..=1.0).contains(&value) {
-        (value.clamp(0.0, 1.0), true)
-    } else {
+    // The usual pedal first: one range test (false for NaN), then the rare repairs.
+    if (0.0..=1.0).contains(&value) {
         (value, false)
+    } else if !value.is_finite() {
+        (0.0, true)
+    } else {
+        (value.clamp(0.0, 1.0), true)
+    }
+}
+
+/// `number.min(b)` where `number` is never NaN (a sanitized pedal's torque, a validated
+/// parameter): the value `f64::min` gives there, including which zero, without its NaN select.
+#[inline(always)]
+fn min_of_number(number: f64, b: f64) -> f64 {
+    if b < number {
+        b
+    } else {
+        number
     }
 }
 
@@ -221,34 +233,32 @@ fn integrate_motion(
 }
 
 /// The cells as a source over a step: the open-circuit cell voltage, the pack's power limit, and
-/// for the ECM its mean-over-the-step Thevenin equivalent (the generic model's is V_oc behind R0).
+/// for the ECM (`ECM`, i.e. `battery.model: ecm`) its mean-over-the-step Thevenin equivalent
+/// (the generic model's is V_oc behind R0).
 #[inline(always)]
-fn battery_source(
+fn battery_source<const ECM: bool>(
     battery_params: &BatteryParams,
     state: &mut State,
     dt_s: f64,
 ) -> (f64, f64, Option<ecm::StepSource>) {
     let soc = state.battery.soc;
-    match battery_params.model {
-        BatteryModel::Generic => {
-            let it = battery_params.extracted_charge_ah(soc);
-            let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
-            let voc = battery_params.cell_open_circuit_voltage_at_v(
-                it,
-                state.battery.filtered_current_a,
-                exp_zone,
-            );
-            (voc, battery_params.max_pack_power_w(voc), None)
-        }
-        BatteryModel::Ecm => {
-            let source = battery_params.ecm.step_source(soc, &mut state.ecm, dt_s);
-            let max_w = battery::pack_power_limit_w(
-                battery_params.cells_total,
-                source.open_circuit_v,
-                source.resistance_ohm,
-            );
-            (source.open_circuit_v, max_w, Some(source))
-        }
+    if ECM {
+        let source = battery_params.ecm.step_source(soc, &mut state.ecm, dt_s);
+        let max_w = battery::pack_power_limit_w(
+            battery_params.cells_total,
+            source.open_circuit_v,
+            source.resistance_ohm,
+        );
+        (source.open_circuit_v, max_w, Some(source))
+    } else {
+        let it = battery_params.extracted_charge_ah(soc);
+        let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
+        let voc = battery_params.cell_open_circuit_voltage_at_v(
+            it,
+            state.battery.filtered_current_a,
+            exp_zone,
+        );
+        (voc, battery_params.max_pack_power_w(voc), None)
     }
 }
 
@@ -261,10 +271,8 @@ fn battery_draw(
     ecm_source: Option<&ecm::StepSource>,
     pack_power_w: f64,
     dt_s: f64,
+    filter_gain: f64,
 ) -> BatteryStep {
-    let filter_gain = state
-        .battery_filter
-        .gain(dt_s, battery_params.current_filter_tau_s);
     match ecm_source {
         None => battery::step(
             battery_params,
@@ -295,7 +303,13 @@ pub fn step_battery(
     pack_power_w: f64,
     dt_s: f64,
 ) -> BatteryStep {
-    let (cell_voc, max_pack_power_w, source) = battery_source(&params.battery, state, dt_s);
+    let (cell_voc, max_pack_power_w, source) = match params.battery.model {
+        BatteryModel::Generic => battery_source::<false>(&params.battery, state, dt_s),
+        BatteryModel::Ecm => battery_source::<true>(&params.battery, state, dt_s),
+    };
+    let filter_gain = state
+        .battery_filter
+        .gain(dt_s, params.battery.current_filter_tau_s);
     battery_draw(
         &params.battery,
         state,
@@ -303,6 +317,7 @@ pub fn step_battery(
         source.as_ref(),
         pack_power_w.min(max_pack_power_w),
         dt_s,
+        filter_gain,
     )
 }
 
@@ -310,12 +325,68 @@ pub fn step_battery(
 /// losses are not proportional to the torque; constants need one).
 const BATTERY_LIMIT_PASSES: usize = 8;
 
+/// What [`step`] needs besides the parameters that depends only on them and `dt`: a loop with
+/// a fixed step computes it once ([`Prepared::new`]) instead of checking a cache every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prepared {
+    pub dt_s: f64,
+    /// `1 − exp(−dt/τ)` of the battery's `i*` filter.
+    pub battery_filter_gain: f64,
+}
+
+impl Prepared {
+    pub fn new(params: &Params, dt_s: f64) -> Self {
+        Self {
+            dt_s,
+            battery_filter_gain: low_pass_gain(dt_s, params.battery.current_filter_tau_s),
+        }
+    }
+}
+
 /// Advance the plant by `dt_s` (> 0). Forces are evaluated at the start of the step and held
 /// over it; displacement is exact for constant acceleration, and shaft power is torque times the
 /// mean motor speed over the step, so the energy ledger closes to rounding.
 // Always inlined: one call site per loop, and the caller drops the outputs it does not read.
 #[inline(always)]
 pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> Outputs {
+    // A caller whose dt or parameters may change between steps: the gain comes from the cache
+    // (the same value `Prepared::new` computes).
+    let battery_filter_gain = state
+        .battery_filter
+        .gain(dt_s, params.battery.current_filter_tau_s);
+    let prepared = Prepared {
+        dt_s,
+        battery_filter_gain,
+    };
+    step_prepared(params, &prepared, state, inputs)
+}
+
+/// [`step`] with the per-run constants computed by the caller; `prepared` must come from
+/// `Prepared::new(params, dt_s)` for these `params`.
+#[inline(always)]
+pub fn step_prepared(
+    params: &Params,
+    prepared: &Prepared,
+    state: &mut State,
+    inputs: &Inputs,
+) -> Outputs {
+    // One copy of the step per cell model: the generic model's copy tests no model and carries
+    // no (empty) ECM source through the step.
+    match params.battery.model {
+        BatteryModel::Generic => step_cells::<false>(params, prepared, state, inputs),
+        BatteryModel::Ecm => step_cells::<true>(params, prepared, state, inputs),
+    }
+}
+
+/// [`step_prepared`] for one cell model (`ECM`: `battery.model: ecm`).
+#[inline(always)]
+fn step_cells<const ECM: bool>(
+    params: &Params,
+    prepared: &Prepared,
+    state: &mut State,
+    inputs: &Inputs,
+) -> Outputs {
+    let dt_s = prepared.dt_s;
     let vehicle = &params.vehicle;
     let motor = &params.motor;
     let battery_params = &params.battery;
@@ -341,7 +412,8 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
     let soc = state.battery.soc;
     let battery_empty = soc <= battery_params.soc_min;
     let battery_full = soc >= battery_params.soc_max;
-    let (cell_voc, max_pack_power_w, ecm_source) = battery_source(battery_params, state, dt_s);
+    let (cell_voc, max_pack_power_w, ecm_source) =
+        battery_source::<ECM>(battery_params, state, dt_s);
 
     let mut limits = Limits {
         battery_empty,
@@ -352,7 +424,7 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
     // Motor torque demand, envelope and SOC limit (eq. 14).
     let demand_nm = accelerator * motor.max_torque_nm;
     let (available_nm, region) = motor.available_torque_from(rpm0, &mut state.envelope_cursor);
-    let mut torque_nm = demand_nm.min(available_nm);
+    let mut torque_nm = min_of_number(demand_nm, available_nm);
     // At (or beyond) the envelope the motor, not the pedal, sets the torque.
     if demand_nm > 0.0 && demand_nm >= available_nm {
         match region {
@@ -385,7 +457,7 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
     // Reciprocals of parameters: computed off the state's dependency chain, multiplied on it.
     let inverse_mass_per_kg = 1.0 / effective_mass_kg;
     let per_dt = 1.0 / dt_s;
-    let aux_w = params.auxiliary.power_w.min(max_pack_power_w);
+    let aux_w = min_of_number(params.auxiliary.power_w, max_pack_power_w);
 
     let mut tractive_n = transmission::tractive_force_n(vehicle, torque_nm);
     let (mut v1, mut distance_m, mut accel) = integrate_motion(
@@ -430,23 +502,33 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
         traction_electrical_w = traction_electrical_w.min(traction_budget_w.max(0.0));
     }
 
-    // The regen limit was set at the step's start speed; a vehicle that speeds up while braking
-    // (downhill) would push more than the limit through the motor at the mean speed. Friction
-    // takes that excess: the total brake force, and so the motion, stay as integrated.
-    let mean_motor_speed_radps = distance_m * shaft_angle_per_m * per_dt;
-    if split.cap_regen_power(
-        vehicle,
-        mean_motor_speed_radps,
-        params.brakes.max_regen_power_w,
-    ) {
-        limits.regen_power = true;
-    }
-    let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
-    let regen_electrical_w = motor.electrical_power_at_w(
-        -regen_shaft_w,
-        transmission::radps_to_rpm(mean_motor_speed_radps),
-        split.regen_shaft_torque_nm,
-    );
+    // Only a brake pedal puts regen through the motor. Without one the split is all +0, its cap
+    // cannot bind, and the regen powers are the exact zeros the braking branch would give (+0 at
+    // the shaft, ±0 electrical): every sum below that adds them is the same without them.
+    let braking = brake > 0.0;
+    let (regen_shaft_w, regen_electrical_w) = if braking {
+        // The regen limit was set at the step's start speed; a vehicle that speeds up while
+        // braking (downhill) would push more than the limit through the motor at the mean speed.
+        // Friction takes that excess: the total brake force, and so the motion, stay as
+        // integrated.
+        let mean_motor_speed_radps = distance_m * shaft_angle_per_m * per_dt;
+        if split.cap_regen_power(
+            vehicle,
+            mean_motor_speed_radps,
+            params.brakes.max_regen_power_w,
+        ) {
+            limits.regen_power = true;
+        }
+        let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
+        let regen_electrical_w = motor.electrical_power_at_w(
+            -regen_shaft_w,
+            transmission::radps_to_rpm(mean_motor_speed_radps),
+            split.regen_shaft_torque_nm,
+        );
+        (regen_shaft_w, regen_electrical_w)
+    } else {
+        (0.0, -0.0)
+    };
     let pack_power_w = traction_electrical_w + regen_electrical_w + aux_w;
 
     let battery_step = battery_draw(
@@ -456,6 +538,7 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
         ecm_source.as_ref(),
         pack_power_w,
         dt_s,
+        prepared.battery_filter_gain,
     );
 
     // Ledger: every term is force × the same displacement, or power × dt.
@@ -463,16 +546,25 @@ pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> O
     m.battery_j += pack_power_w * dt_s;
     m.auxiliary_j += aux_w * dt_s;
     m.traction_electrical_j += traction_electrical_w * dt_s;
-    m.motor_inverter_loss_j += (traction_electrical_w - traction_shaft_w) * dt_s
-        + (regen_shaft_w + regen_electrical_w) * dt_s;
-    m.drivetrain_loss_j += (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s
-        + (split.regen_force_n * distance_m - regen_shaft_w * dt_s);
+    let traction_inverter_loss_j = (traction_electrical_w - traction_shaft_w) * dt_s;
+    let traction_drivetrain_loss_j = (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s;
+    if braking {
+        m.motor_inverter_loss_j +=
+            traction_inverter_loss_j + (regen_shaft_w + regen_electrical_w) * dt_s;
+        m.drivetrain_loss_j +=
+            traction_drivetrain_loss_j + (split.regen_force_n * distance_m - regen_shaft_w * dt_s);
+        m.friction_brake_j += split.friction_force_n * distance_m;
+        m.regen_wheel_j += split.regen_force_n * distance_m;
+        m.regen_recovered_j += -regen_electrical_w * dt_s;
+    } else {
+        // No brake pedal: every braking term above is an exact ±0, and a sum that starts at +0
+        // is never −0, so leaving them out changes no bit of the ledger.
+        m.motor_inverter_loss_j += traction_inverter_loss_j;
+        m.drivetrain_loss_j += traction_drivetrain_loss_j;
+    }
     m.aero_j += aero_n * distance_m;
     m.rolling_j += rolling_n * distance_m;
     m.grade_j += grade_n * distance_m;
-    m.friction_brake_j += split.friction_force_n * distance_m;
-    m.regen_wheel_j += split.regen_force_n * distance_m;
-    m.regen_recovered_j += -regen_electrical_w * dt_s;
     m.kinetic_j += 0.5 * effective_mass_kg * (v1 * v1 - v0 * v0);
     m.battery_ohmic_j += battery_step.ohmic_loss_w * dt_s;
 
