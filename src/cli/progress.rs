@@ -30,7 +30,6 @@ pub struct Progress {
     started: Instant,
     enabled: bool,
     shown: Cell<bool>,
-    count: Cell<u64>,
     until_empty: bool,
 }
 
@@ -47,7 +46,6 @@ impl Progress {
             started: Instant::now(),
             enabled: !quiet && std::io::stderr().is_terminal(),
             shown: Cell::new(false),
-            count: Cell::new(0),
             until_empty: false,
         }
     }
@@ -82,8 +80,8 @@ impl Progress {
     /// `STEPS_PER_CHECK` steps, out of line.
     #[inline(always)]
     pub fn step(&self, record: &Record) {
-        let n = self.count.get() + 1;
-        self.count.set(n);
+        // The state counts the steps already: no counter of our own to load and store each step.
+        let n = record.state.step;
         if n % STEPS_PER_CHECK == 0 {
             // Copies, not the record: what the step loop does not read it need not store.
             self.update(n, record.lap, record.outputs.soc, record.t_s);
