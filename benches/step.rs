@@ -72,6 +72,28 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
             BatchSize::SmallInput,
         )
     });
+    // The state-of-charge chain alone: `model::step_battery` (open-circuit voltage, cell current,
+    // Coulomb counting: what every model step does in sequence) under a pattern of pack powers,
+    // with no vehicle around it. However little the rest of the step cost, one vehicle could
+    // not be stepped faster than this.
+    let pack_power_w: Vec<f64> = (0..1000)
+        .map(|k| match k % 40 {
+            0..=19 => 4000.0 + 500.0 * (k % 20) as f64,
+            20..=29 => 300.0,
+            _ => -2500.0,
+        })
+        .collect();
+    group.bench_function("battery_alone_1000_steps", |b| {
+        b.iter_batched_ref(
+            || State::new(&params),
+            |state| {
+                for &power_w in &pack_power_w {
+                    black_box(model::step_battery(&params, state, power_w, 0.01));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
     group.bench_function("driver_and_model_1000_steps", |b| {
         b.iter_batched_ref(
             || (State::new(&params), Driver::default()),
