@@ -297,6 +297,7 @@ fn battery_draw(
 /// The battery alone for one step (a load pulse, a bench test): draw `pack_power_w` (positive
 /// discharging), limited to what the pack can give, from the selected cell model. Updates SOC
 /// and the cell model's state only; the vehicle and the ledger are untouched.
+#[inline]
 pub fn step_battery(
     params: &Params,
     state: &mut State,
