@@ -25,6 +25,7 @@ use clap::Parser;
 use rayon::prelude::*;
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher};
 
+use ev_plant::bag::plant_topics::default_frames;
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::{self, Inputs, Outputs, Params, State};
@@ -32,6 +33,10 @@ use ev_plant::ros::args::RosEnv;
 use ev_plant::ros::clock::{set_realtime_priority, CycleClock, Ticker};
 use ev_plant::ros::msgs::{BatteryState, Float64, Odometry, RosType, VehicleState};
 use ev_plant::ros::node::{qos, shutdown_signal};
+use ev_plant::ros::plant_topics::{
+    Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, MOTOR_SPEED, MOTOR_TORQUE,
+    ODOM, SPEED, STATE,
+};
 use ev_plant::ros::report::{self, Frames, StepContext};
 use ev_plant::ros::{context, plant};
 use ev_plant::sim::{step_ns, Driver};
@@ -100,20 +105,17 @@ enum Nodes {
 type Reading = fn(&State, &Outputs) -> f64;
 
 /// The plain Float64 topics of `vehicle_plant`, with what each carries (same signs and units).
-const FLOAT_TOPICS: &[(&str, Reading)] = &[
-    ("vehicle/speed", |s, _| s.speed_mps),
-    ("motor/torque", |_, o| o.motor_torque_nm),
-    ("motor/speed", |_, o| {
+const FLOAT_TOPICS: &[(Topic<Float64>, Reading)] = &[
+    (SPEED, |s, _| s.speed_mps),
+    (MOTOR_TORQUE, |_, o| o.motor_torque_nm),
+    (MOTOR_SPEED, |_, o| {
         o.motor_speed_rpm * std::f64::consts::PI / 30.0
     }),
-    ("battery/voltage", |_, o| o.battery.pack_voltage_v),
+    (BATTERY_VOLTAGE, |_, o| o.battery.pack_voltage_v),
     // ROS convention: negative when discharging (the model counts discharge positive).
-    ("battery/current", |_, o| -o.battery.pack_current_a),
-    ("battery/soc", |s, _| s.battery.soc),
+    (BATTERY_CURRENT, |_, o| -o.battery.pack_current_a),
+    (BATTERY_SOC, |s, _| s.battery.soc),
 ];
-const STATE: &str = "vehicle/state";
-const ODOM: &str = "odom";
-const BATTERY_STATE: &str = "battery/state";
 
 struct CarPublishers {
     state: Option<Publisher<VehicleState>>,
@@ -133,11 +135,17 @@ struct Car {
     publish_errors: u64,
 }
 
-fn wanted(topics: &str) -> anyhow::Result<Vec<String>> {
-    let all: Vec<&str> = [STATE, ODOM, BATTERY_STATE]
+/// Every topic a car can publish: those of `vehicle_plant` but `/clock` (the fleet runs on the
+/// wall clock).
+fn all_topics() -> Vec<&'static str> {
+    [STATE.name, ODOM.name, BATTERY_STATE.name]
         .into_iter()
-        .chain(FLOAT_TOPICS.iter().map(|(name, _)| *name))
-        .collect();
+        .chain(FLOAT_TOPICS.iter().map(|(topic, _)| topic.name))
+        .collect()
+}
+
+fn wanted(topics: &str) -> anyhow::Result<Vec<String>> {
+    let all = all_topics();
     if topics == "all" {
         return Ok(all.iter().map(|s| s.to_string()).collect());
     }
@@ -157,10 +165,10 @@ fn wanted(topics: &str) -> anyhow::Result<Vec<String>> {
 fn publisher<M: ros2_client::Message + RosType>(
     node: &mut ros2_client::Node,
     namespace: &str,
-    name: &str,
+    topic: Topic<M>,
     profile: &ros2_client::QosProfile,
 ) -> anyhow::Result<Publisher<M>> {
-    let full = format!("{namespace}/{name}");
+    let full = format!("{namespace}/{}", topic.name);
     let topic_name = Name::parse(&full).map_err(|e| anyhow!("topic `{full}`: {e:?}"))?;
     let topic = node
         .create_topic(&topic_name, M::type_name(), profile)
@@ -203,19 +211,19 @@ fn create_car(
         battery: None,
         floats: Vec::new(),
     };
-    if has(STATE) {
+    if has(STATE.name) {
         pubs.state = Some(publisher(node, &namespace, STATE, profile)?);
     }
-    if has(ODOM) {
+    if has(ODOM.name) {
         pubs.odom = Some(publisher(node, &namespace, ODOM, profile)?);
     }
-    if has(BATTERY_STATE) {
+    if has(BATTERY_STATE.name) {
         pubs.battery = Some(publisher(node, &namespace, BATTERY_STATE, profile)?);
     }
-    for (name, value) in FLOAT_TOPICS {
-        if has(name) {
+    for &(topic, value) in FLOAT_TOPICS {
+        if has(topic.name) {
             pubs.floats
-                .push((publisher(node, &namespace, name, profile)?, *value));
+                .push((publisher(node, &namespace, topic, profile)?, value));
         }
     }
     let state = State::new(params);
@@ -467,11 +475,8 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
 
     let dt_s = 1.0 / args.rate_hz;
     let tick_ns = step_ns(dt_s);
-    let frames = Frames {
-        odom: "odom".into(),
-        base: "base_link".into(),
-        battery: "battery".into(),
-    };
+    // The plant's defaults (frame_id, child_frame_id, battery_frame_id).
+    let frames = default_frames();
     let warmup_ticks = (args.warmup_s / dt_s).round() as u64;
     let end_ticks = (args.duration_s > 0.0).then(|| (args.duration_s / dt_s).round() as u64);
     // More than one thread: the cars in `threads` groups, stepped and published in parallel.
@@ -668,5 +673,24 @@ fn main() -> ExitCode {
             eprintln!("[fleet] {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ev_plant::ros::plant_topics::{CLOCK, OUTPUTS};
+
+    #[test]
+    fn a_car_publishes_what_the_plant_does_but_the_clock() {
+        let mut fleet = all_topics();
+        let mut plant: Vec<&str> = OUTPUTS
+            .iter()
+            .map(|t| t.name)
+            .filter(|&name| name != CLOCK.name)
+            .collect();
+        fleet.sort_unstable();
+        plant.sort_unstable();
+        assert_eq!(fleet, plant);
     }
 }

@@ -9,6 +9,7 @@
 //! - [`clock`]: wall, sim-time and lockstep time.
 //! - [`params`]: declared parameters, validated as a whole on every change.
 //! - [`safety`]: command validation, counting and the timeout.
+//! - [`plant_topics`]: the names and types of the topics the plant publishes.
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).
 //! - [`stall`]: replacing a writer that a frozen reliable subscriber has wedged.
@@ -27,6 +28,7 @@ pub mod node;
 pub mod operator;
 pub mod params;
 pub mod plant;
+pub mod plant_topics;
 pub mod report;
 pub mod safety;
 pub mod security;

@@ -43,9 +43,15 @@ use super::clock::{
     set_realtime_priority, system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker,
 };
 use super::limits::LimitLog;
-use super::msgs::{BatteryState, Clock, DriverCommand, Float64, Odometry, Time, VehicleState};
+use super::msgs::{
+    BatteryState, Clock, DriverCommand, Float64, Odometry, RosType, Time, VehicleState,
+};
 use super::node::{shutdown_signal, RosNode};
 use super::params::{checks, NodeParam, ParamHandle, USE_SIM_TIME};
+use super::plant_topics::{
+    self, Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
+    MOTOR_TORQUE, ODOM, SPEED, STATE,
+};
 use super::report::{self, Frames, StepContext};
 use super::safety::{check_pedals, check_reference, CommandGate, Freshness};
 use super::stall::{StallWatch, WRITER_STALL_S};
@@ -136,44 +142,35 @@ enum Mode {
     Reference,
 }
 
-// The plant's topics, and their bit in a [`Refused`] set.
-const STATE: (&str, u16) = ("vehicle/state", 1);
-const ODOM: (&str, u16) = ("odom", 1 << 1);
-const SPEED: (&str, u16) = ("vehicle/speed", 1 << 2);
-const MOTOR_TORQUE: (&str, u16) = ("motor/torque", 1 << 3);
-const MOTOR_SPEED: (&str, u16) = ("motor/speed", 1 << 4);
-const BATTERY_VOLTAGE: (&str, u16) = ("battery/voltage", 1 << 5);
-const BATTERY_CURRENT: (&str, u16) = ("battery/current", 1 << 6);
-const BATTERY_SOC: (&str, u16) = ("battery/soc", 1 << 7);
-const BATTERY_STATE: (&str, u16) = ("battery/state", 1 << 8);
-const CLOCK: (&str, u16) = ("/clock", 1 << 9);
-const TOPICS: [(&str, u16); 10] = [
-    CLOCK,
-    STATE,
-    ODOM,
-    SPEED,
-    MOTOR_TORQUE,
-    MOTOR_SPEED,
-    BATTERY_VOLTAGE,
-    BATTERY_CURRENT,
-    BATTERY_SOC,
-    BATTERY_STATE,
-];
-
-/// The writers that refused a message in one publish round (bits of the topic constants).
+/// The writers that refused a message in one publish round: bit i stands for
+/// `plant_topics::OUTPUTS[i]`, so the set needs no topic list of its own.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 struct Refused(u16);
 
+// Every output has a bit.
+const _: () = assert!(plant_topics::OUTPUTS.len() <= u16::BITS as usize);
+
 impl Refused {
-    fn has(self, topic: (&str, u16)) -> bool {
-        self.0 & topic.1 != 0
+    /// The bit of the writer on `topic` (looked up only when a writer refused or is replaced).
+    fn bit(topic: &str) -> u16 {
+        let i = plant_topics::position(topic).expect("the plant publishes plant_topics::OUTPUTS");
+        1 << i
+    }
+
+    fn insert(&mut self, topic: &str) {
+        self.0 |= Self::bit(topic);
+    }
+
+    fn has(self, topic: &str) -> bool {
+        self.0 & Self::bit(topic) != 0
     }
 
     fn names(self) -> Vec<&'static str> {
-        TOPICS
-            .into_iter()
-            .filter(|&t| self.has(t))
-            .map(|t| t.0)
+        plant_topics::OUTPUTS
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| self.0 & (1 << i) != 0)
+            .map(|(_, t)| t.name)
             .collect()
     }
 }
@@ -204,17 +201,17 @@ type Incoming<'a, M> = Option<BoxStream<'a, ros2_client::ReadResult<(M, MessageI
 impl Publishers {
     fn create(node: &mut RosNode, lockstep: bool) -> anyhow::Result<Self> {
         Ok(Self {
-            state: node.publisher(STATE.0)?,
-            odom: node.publisher(ODOM.0)?,
-            speed: node.publisher(SPEED.0)?,
-            motor_torque: node.publisher(MOTOR_TORQUE.0)?,
-            motor_speed: node.publisher(MOTOR_SPEED.0)?,
-            battery_voltage: node.publisher(BATTERY_VOLTAGE.0)?,
-            battery_current: node.publisher(BATTERY_CURRENT.0)?,
-            battery_soc: node.publisher(BATTERY_SOC.0)?,
-            battery_state: node.publisher(BATTERY_STATE.0)?,
+            state: publisher(node, STATE)?,
+            odom: publisher(node, ODOM)?,
+            speed: publisher(node, SPEED)?,
+            motor_torque: publisher(node, MOTOR_TORQUE)?,
+            motor_speed: publisher(node, MOTOR_SPEED)?,
+            battery_voltage: publisher(node, BATTERY_VOLTAGE)?,
+            battery_current: publisher(node, BATTERY_CURRENT)?,
+            battery_soc: publisher(node, BATTERY_SOC)?,
+            battery_state: publisher(node, BATTERY_STATE)?,
             clock: if lockstep {
-                Some(node.publisher(CLOCK.0)?)
+                Some(publisher(node, CLOCK)?)
             } else {
                 None
             },
@@ -225,14 +222,14 @@ impl Publishers {
     /// samples its readers had not acknowledged) goes; every reader matches the new one, the
     /// driver at once, as a new writer on a known topic.
     fn renew(&mut self, node: &mut RosNode, which: Refused) -> anyhow::Result<()> {
-        fn renew<M: ros2_client::Message + crate::ros::msgs::RosType>(
+        fn renew<M: ros2_client::Message + RosType>(
             node: &mut RosNode,
             which: Refused,
-            topic: (&str, u16),
-            publisher: &mut Publisher<M>,
+            topic: Topic<M>,
+            writer: &mut Publisher<M>,
         ) -> anyhow::Result<()> {
-            if which.has(topic) {
-                *publisher = node.publisher(topic.0)?;
+            if which.has(topic.name) {
+                *writer = publisher(node, topic)?;
             }
             Ok(())
         }
@@ -250,6 +247,14 @@ impl Publishers {
         }
         Ok(())
     }
+}
+
+/// A writer on `topic`: the type parameter makes it carry the topic's message type.
+fn publisher<M: ros2_client::Message + RosType>(
+    node: &mut RosNode,
+    topic: Topic<M>,
+) -> anyhow::Result<Publisher<M>> {
+    node.publisher(topic.name)
 }
 
 fn stream<M>(sub: &Option<Subscription<M>>) -> Incoming<'_, M>
@@ -582,15 +587,15 @@ impl Plant {
         let (m, s, o) = (&*self.model, &self.state, &self.last);
         let mut refused = Refused::default();
         let mut first_error = None;
-        let mut count = |topic: (&str, u16), result: Result<(), Cow<'static, str>>| {
+        let mut count = |topic: &str, result: Result<(), Cow<'static, str>>| {
             if let Err(e) = result {
-                refused.0 |= topic.1;
+                refused.insert(topic);
                 first_error.get_or_insert(e);
             }
         };
         if let Some(clock) = &pubs.clock {
             count(
-                CLOCK,
+                CLOCK.name,
                 clock
                     .publish(Clock {
                         clock: Time::from_ns(stamp),
@@ -599,13 +604,13 @@ impl Plant {
             );
         }
         count(
-            STATE,
+            STATE.name,
             pubs.state
                 .publish(report::vehicle_state(m, s, o, &self.ctx, &self.frames.odom))
                 .map_err(refusal),
         );
         count(
-            ODOM,
+            ODOM.name,
             pubs.odom
                 .publish(report::odometry(s, stamp, &self.frames))
                 .map_err(refusal),
@@ -619,10 +624,10 @@ impl Plant {
             (BATTERY_CURRENT, &pubs.battery_current, v.battery_current_a),
             (BATTERY_SOC, &pubs.battery_soc, v.battery_soc),
         ] {
-            count(topic, p.publish(Float64 { data }).map_err(refusal));
+            count(topic.name, p.publish(Float64 { data }).map_err(refusal));
         }
         count(
-            BATTERY_STATE,
+            BATTERY_STATE.name,
             pubs.battery_state
                 .publish(report::battery_state(m, s, o, stamp, &self.frames.battery))
                 .map_err(refusal),
@@ -1014,5 +1019,33 @@ async fn run_real_time(
                 if let Ok((v, _)) = msg { plant.on_reference(node, now(clock_ns), v.data) }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_output_has_its_own_refusal_bit() {
+        let mut refused = Refused::default();
+        for (k, t) in plant_topics::OUTPUTS.iter().enumerate() {
+            assert!(!refused.has(t.name), "{}", t.name);
+            refused.insert(t.name);
+            assert_eq!(refused.0.count_ones() as usize, k + 1, "{}", t.name);
+        }
+    }
+
+    #[test]
+    fn refused_writers_are_named_in_publish_order() {
+        let mut refused = Refused::default();
+        for topic in [BATTERY_STATE.name, SPEED.name, CLOCK.name] {
+            refused.insert(topic);
+        }
+        assert!(refused.has(SPEED.name) && !refused.has(STATE.name));
+        assert_eq!(
+            refused.names(),
+            ["/clock", "vehicle/speed", "battery/state"]
+        );
     }
 }

@@ -19,7 +19,7 @@ import pytest
 
 from rosgraph import REPO_ROOT, bins, probe, wait_until, write_cycle_segment  # noqa: F401
 
-# What the plant publishes (src/bag/plant_topics.rs): the Float64 outputs, then the rest.
+# What the plant publishes (src/ros/plant_topics.rs): the Float64 outputs, then the rest.
 FLOAT64_OUTPUTS = ("vehicle/speed", "motor/torque", "motor/speed", "battery/voltage", "battery/current", "battery/soc")
 PLANT_TOPICS = {
     "/clock": "rosgraph_msgs/msg/Clock",
