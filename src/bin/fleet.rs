@@ -37,7 +37,7 @@ use ev_plant::ros::plant_topics::{
     Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, MOTOR_SPEED, MOTOR_TORQUE,
     ODOM, SPEED, STATE,
 };
-use ev_plant::ros::report::{self, Frames, StepContext};
+use ev_plant::ros::report::{self, Frames, Scalars, StepContext};
 use ev_plant::ros::{context, plant};
 use ev_plant::sim::{step_ns, Driver};
 
@@ -101,20 +101,18 @@ enum Nodes {
     One,
 }
 
-/// What a Float64 topic carries, read from the plant's state and last outputs.
-type Reading = fn(&State, &Outputs) -> f64;
+/// What a Float64 topic carries, picked from the plant's own values (`report::scalars`: the
+/// same signs and units as `vehicle_plant`).
+type Reading = fn(&Scalars) -> f64;
 
-/// The plain Float64 topics of `vehicle_plant`, with what each carries (same signs and units).
+/// The plain Float64 topics of `vehicle_plant`, with what each carries.
 const FLOAT_TOPICS: &[(Topic<Float64>, Reading)] = &[
-    (SPEED, |s, _| s.speed_mps),
-    (MOTOR_TORQUE, |_, o| o.motor_torque_nm),
-    (MOTOR_SPEED, |_, o| {
-        o.motor_speed_rpm * std::f64::consts::PI / 30.0
-    }),
-    (BATTERY_VOLTAGE, |_, o| o.battery.pack_voltage_v),
-    // ROS convention: negative when discharging (the model counts discharge positive).
-    (BATTERY_CURRENT, |_, o| -o.battery.pack_current_a),
-    (BATTERY_SOC, |s, _| s.battery.soc),
+    (SPEED, |v| v.speed_mps),
+    (MOTOR_TORQUE, |v| v.motor_torque_nm),
+    (MOTOR_SPEED, |v| v.motor_speed_radps),
+    (BATTERY_VOLTAGE, |v| v.battery_voltage_v),
+    (BATTERY_CURRENT, |v| v.battery_current_a),
+    (BATTERY_SOC, |v| v.battery_soc),
 ];
 
 struct CarPublishers {
@@ -291,8 +289,9 @@ impl Car {
                 .is_ok(),
             );
         }
+        let v = report::scalars(s, o);
         for (p, value) in &self.pubs.floats {
-            count(p.publish(Float64 { data: value(s, o) }).is_ok());
+            count(p.publish(Float64 { data: value(&v) }).is_ok());
         }
         sent
     }
