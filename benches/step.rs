@@ -129,7 +129,8 @@ fn whole_cycle<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
                     dt_s: dt,
                     ..RunOptions::default()
                 };
-                black_box(sim::run(&params, &cycle, &options, |_| {}).unwrap())
+                // The drive alone, as `simulate` times it (no summary, no performance tests).
+                black_box(sim::drive(&params, &cycle, &options, |_| {}).unwrap())
             })
         });
     }

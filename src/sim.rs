@@ -156,7 +156,8 @@ pub struct Summary {
     pub sanitized_inputs: u64,
     pub steps: u64,
     pub sim_time_s: f64,
-    /// Filled by the caller that timed the run.
+    /// Filled by the caller that timed the run: `simulate` times [`drive`], the stepping, without
+    /// process start-up and without the performance tests of the summary.
     pub wall_time_s: f64,
 }
 
@@ -287,8 +288,31 @@ pub fn run(
     params: &Params,
     cycle: &Cycle,
     options: &RunOptions,
-    mut observer: impl FnMut(&Record),
+    observer: impl FnMut(&Record),
 ) -> Result<Summary, RunError> {
+    Ok(drive(params, cycle, options, observer)?.summary(params, cycle))
+}
+
+/// A driven cycle, before its summary: what [`drive`] leaves for [`Drive::summary`].
+pub struct Drive {
+    state: State,
+    tally: Tally,
+    dt_s: f64,
+    laps: u32,
+    soc_start: f64,
+    driven_range_km: Option<f64>,
+    sim_time_s: f64,
+}
+
+/// The stepping part of [`run`]: drive `cycle` and keep what the summary needs, without the
+/// summary's performance tests (acceleration, top speed, …: separate runs of the model, not
+/// of the cycle), so that a caller can time the drive alone.
+pub fn drive(
+    params: &Params,
+    cycle: &Cycle,
+    options: &RunOptions,
+    mut observer: impl FnMut(&Record),
+) -> Result<Drive, RunError> {
     let dt = options.dt_s;
     if !(dt > 0.0 && dt <= MAX_DT_S) {
         return Err(RunError::BadStep(dt.to_string()));
@@ -382,43 +406,67 @@ pub fn run(
         }
     }
 
-    let ledger = &state.ledger;
-    Ok(Summary {
-        cycle: cycle.name.clone(),
+    Ok(Drive {
+        state,
+        tally,
         dt_s: dt,
         laps: lap,
-        distance_km: state.distance_m / 1000.0,
-        energy_wh: ledger.battery_wh(),
-        wh_per_km: state.wh_per_km(),
-        range_km: state.range_estimate_km(params),
-        driven_range_km,
         soc_start,
-        soc_end: state.battery.soc,
-        max_abs_speed_error_kmh: tally.max_err_kmh,
-        max_abs_speed_error_time_s: tally.max_err_t_s,
-        off_cycle: tally.off,
-        peak_motor_torque_nm: tally.peak_torque,
-        min_motor_torque_nm: tally.min_torque,
-        peak_pack_current_a: tally.peak_current,
-        min_pack_voltage_v: if tally.min_voltage.is_finite() {
-            tally.min_voltage
-        } else {
-            0.0
-        },
-        regen_wh: ledger.regen_recovered_j / 3600.0,
-        friction_brake_wh: ledger.friction_brake_j / 3600.0,
-        ledger_closure_error: ledger.closure_error(),
-        ledger_wh: LedgerWh::from(ledger),
-        performance: PerformanceSummary::compute(
-            params,
-            dt,
-            &cycle.time_s,
-            &cycle.speed_mps,
-            cycle.grade_rad.as_deref(),
-        ),
-        sanitized_inputs: tally.sanitized,
-        steps: state.step,
+        driven_range_km,
         sim_time_s,
-        wall_time_s: 0.0,
     })
+}
+
+impl Drive {
+    /// The run's summary, with the performance tests of `params` (`cycle`: the one driven).
+    pub fn summary(self, params: &Params, cycle: &Cycle) -> Summary {
+        let Drive {
+            state,
+            tally,
+            dt_s: dt,
+            laps: lap,
+            soc_start,
+            driven_range_km,
+            sim_time_s,
+        } = self;
+        let ledger = &state.ledger;
+        Summary {
+            cycle: cycle.name.clone(),
+            dt_s: dt,
+            laps: lap,
+            distance_km: state.distance_m / 1000.0,
+            energy_wh: ledger.battery_wh(),
+            wh_per_km: state.wh_per_km(),
+            range_km: state.range_estimate_km(params),
+            driven_range_km,
+            soc_start,
+            soc_end: state.battery.soc,
+            max_abs_speed_error_kmh: tally.max_err_kmh,
+            max_abs_speed_error_time_s: tally.max_err_t_s,
+            off_cycle: tally.off,
+            peak_motor_torque_nm: tally.peak_torque,
+            min_motor_torque_nm: tally.min_torque,
+            peak_pack_current_a: tally.peak_current,
+            min_pack_voltage_v: if tally.min_voltage.is_finite() {
+                tally.min_voltage
+            } else {
+                0.0
+            },
+            regen_wh: ledger.regen_recovered_j / 3600.0,
+            friction_brake_wh: ledger.friction_brake_j / 3600.0,
+            ledger_closure_error: ledger.closure_error(),
+            ledger_wh: LedgerWh::from(ledger),
+            performance: PerformanceSummary::compute(
+                params,
+                dt,
+                &cycle.time_s,
+                &cycle.speed_mps,
+                cycle.grade_rad.as_deref(),
+            ),
+            sanitized_inputs: tally.sanitized,
+            steps: state.step,
+            sim_time_s,
+            wall_time_s: 0.0,
+        }
+    }
 }

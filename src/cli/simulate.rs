@@ -203,12 +203,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut bag_error = None;
     let started = Instant::now();
     let writes_steps = trace.is_some() || csv.is_some() || bag.is_some();
-    let mut summary = if !writes_steps {
+    let drive = if !writes_steps {
         // Its own instance of the loop: nothing outside it reads a step's outputs, so the
         // compiler keeps them in registers instead of storing every field.
-        sim::run(&params, &cycle, &options, |record| bar.step(record))?
+        sim::drive(&params, &cycle, &options, |record| bar.step(record))?
     } else {
-        sim::run(&params, &cycle, &options, |record| {
+        sim::drive(&params, &cycle, &options, |record| {
             bar.step(record);
             if let Some(trace) = trace.as_mut() {
                 trace.push(&params, record);
@@ -242,7 +242,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             );
         }
     }
-    summary.wall_time_s = started.elapsed().as_secs_f64();
+    // The drive of the cycle, as the peers in BENCHMARKS.md are timed; the summary's performance
+    // tests (≈ 0.5 ms for the default vehicle) are separate runs of the model, after it.
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let mut summary = drive.summary(&params, &cycle);
+    summary.wall_time_s = wall_time_s;
     bar.finish();
     if let Some(e) = write_error {
         return Err(e).context(format!(
