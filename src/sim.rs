@@ -299,7 +299,6 @@ pub struct Drive {
     tally: Tally,
     dt_s: f64,
     laps: u32,
-    soc_start: f64,
     driven_range_km: Option<f64>,
     sim_time_s: f64,
 }
@@ -318,7 +317,7 @@ pub fn drive(
         return Err(RunError::BadStep(dt.to_string()));
     }
     let mut state = State::new(params);
-    let mut driver = Driver::default();
+    let mut driver_state = DriverState::default();
     let mut cursor = CycleCursor::default();
     let mut route_cursor = RouteCursor::default();
     let mut tally = Tally::new();
@@ -327,7 +326,6 @@ pub fn drive(
     let dt_ns = step_ns(dt);
     let duration_ns = (duration * 1e9).round() as u64;
     let steps_per_lap = duration_ns.div_ceil(dt_ns);
-    let soc_start = state.battery.soc;
     // Per-run constants, computed here once rather than checked in caches every step (the same
     // values `Driver::command` and `model::step` would use).
     let prepared = model::Prepared::new(params, dt);
@@ -349,7 +347,7 @@ pub fn drive(
             let pedals = driver::command(
                 &params.driver,
                 &pedal_scales,
-                &mut driver.state,
+                &mut driver_state,
                 reference,
                 state.speed_mps,
                 dt,
@@ -411,7 +409,6 @@ pub fn drive(
         tally,
         dt_s: dt,
         laps: lap,
-        soc_start,
         driven_range_km,
         sim_time_s,
     })
@@ -419,27 +416,20 @@ pub fn drive(
 
 impl Drive {
     /// The run's summary, with the performance tests of `params` (`cycle`: the one driven).
-    pub fn summary(self, params: &Params, cycle: &Cycle) -> Summary {
-        let Drive {
-            state,
-            tally,
-            dt_s: dt,
-            laps: lap,
-            soc_start,
-            driven_range_km,
-            sim_time_s,
-        } = self;
+    pub fn summary(&self, params: &Params, cycle: &Cycle) -> Summary {
+        let (state, tally) = (&self.state, &self.tally);
         let ledger = &state.ledger;
         Summary {
             cycle: cycle.name.clone(),
-            dt_s: dt,
-            laps: lap,
+            dt_s: self.dt_s,
+            laps: self.laps,
             distance_km: state.distance_m / 1000.0,
             energy_wh: ledger.battery_wh(),
             wh_per_km: state.wh_per_km(),
             range_km: state.range_estimate_km(params),
-            driven_range_km,
-            soc_start,
+            driven_range_km: self.driven_range_km,
+            // Where `State::new` starts every run.
+            soc_start: params.battery.soc_initial,
             soc_end: state.battery.soc,
             max_abs_speed_error_kmh: tally.max_err_kmh,
             max_abs_speed_error_time_s: tally.max_err_t_s,
@@ -458,14 +448,14 @@ impl Drive {
             ledger_wh: LedgerWh::from(ledger),
             performance: PerformanceSummary::compute(
                 params,
-                dt,
+                self.dt_s,
                 &cycle.time_s,
                 &cycle.speed_mps,
                 cycle.grade_rad.as_deref(),
             ),
             sanitized_inputs: tally.sanitized,
             steps: state.step,
-            sim_time_s,
+            sim_time_s: self.sim_time_s,
             wall_time_s: 0.0,
         }
     }
