@@ -12,6 +12,11 @@ export EV_PLANT_VENV="$VENV"
 
 "$REPO/scripts/setup_python.sh"
 
+# The nodes' RustDDS log (src/ros/context.rs): which participant id each took and which remote
+# participants it found, so a failed test's report (tests/python/conftest.py) shows whether a node
+# that was not discovered had found its peers. A few lines per process.
+export RUST_LOG="${RUST_LOG:-rustdds::dds::participant=info,rustdds::discovery::discovery_db=info}"
+
 cd "$REPO"
 LOG=$(mktemp "${TMPDIR:-/tmp}/ev_plant-pytest.XXXXXX")
 trap 'rm -f "$LOG"' EXIT

@@ -97,6 +97,9 @@ impl RosNode {
         };
 
         let (context, security) = context::create(&env, args.enclave.as_deref())?;
+        // Its ports follow from it (RTPS 9.6.1.1): the first thing to compare when a peer does
+        // not discover this node.
+        let participant_id = context.domain_participant().participant_id();
         let options = params.node_options(
             NodeOptions::new()
                 .enable_rosout(args.rosout.unwrap_or(true))
@@ -122,7 +125,7 @@ impl RosNode {
         this.log(
             LogLevel::Info,
             &format!(
-                "{fully_qualified} on ROS_DOMAIN_ID {}{}",
+                "{fully_qualified} on ROS_DOMAIN_ID {}, DDS participant {participant_id}{}",
                 env.domain_id,
                 if env.localhost_only {
                     ", loopback only"

@@ -10,6 +10,8 @@ pytest inside ``scripts/in_netns.sh`` (a network namespace with only ``lo``).
   the process is in a network namespace whose only interface is ``lo``.
 * ``rclpy_context``: an initialised rclpy context for the test, shut down afterwards.
 * Every test gets a default ``pytest.mark.timeout`` (pytest-timeout) of ``DEFAULT_TEST_TIMEOUT_S``.
+* A failed test's report ends with every child it spawned: alive or its exit status, and the tail
+  of its output (a DDS wait that times out says nothing about the node it waited for otherwise).
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ import pytest
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_TEST_TIMEOUT_S = 120
 DEFAULT_CHILD_TIMEOUT_S = 60.0
+# Lines of each child's stdout and stderr a failed test's report shows.
+FAILURE_TAIL_LINES = 40
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -36,6 +40,17 @@ def pytest_configure(config: pytest.Config) -> None:
     )
     # rosidl's parser imports lark-parser 0.12, which imports the deprecated sre_* modules.
     config.addinivalue_line("filterwarnings", "ignore:module 'sre_:DeprecationWarning")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call):
+    outcome = yield
+    report = outcome.get_result()
+    # The call phase's report is made before the spawn fixture's teardown kills the children, so
+    # whether each one was still running is still true here.
+    if report.failed and report.when in ("setup", "call"):
+        for child in getattr(item, "ev_plant_children", ()):
+            report.sections.append((f"child {child.name}", child.summary(FAILURE_TAIL_LINES)))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -214,6 +229,19 @@ class Child:
     def output(self) -> str:
         return f"--- {self.name} stdout ---\n{self.stdout()}--- {self.name} stderr ---\n{self.stderr()}"
 
+    def summary(self, tail_lines: int) -> str:
+        """Pid, running or exit status, and the last `tail_lines` of stdout and of stderr."""
+        rc = self.proc.poll()
+        state = "still running" if rc is None else f"exited with status {rc}"
+        if self.timed_out:
+            state += f" (killed at its {self.timeout} s deadline)"
+        parts = [f"{' '.join(self.args)}\npid {self.pid}, {state}"]
+        for stream, text in (("stdout", self.stdout()), ("stderr", self.stderr())):
+            lines = text.splitlines()
+            shown = "\n".join(lines[-tail_lines:])
+            parts.append(f"--- {stream}, last {min(len(lines), tail_lines)} of {len(lines)} lines ---\n{shown}")
+        return "\n".join(parts)
+
     def close(self) -> None:
         self._watchdog.cancel()
         self.kill()
@@ -222,13 +250,14 @@ class Child:
 
 
 @pytest.fixture
-def spawn(tmp_path: Path):
+def spawn(tmp_path: Path, request: pytest.FixtureRequest):
     """Factory: spawn(args, timeout=60.0, name=None, **popen_kw) -> Child.
 
     The child inherits the environment (ROS_DOMAIN_ID etc.) unless env= is given. Every child is
     killed by PID (its process group) at teardown.
     """
     children: list[Child] = []
+    request.node.ev_plant_children = children  # read by pytest_runtest_makereport on failure
 
     def _spawn(args, *, timeout: float = DEFAULT_CHILD_TIMEOUT_S, name: str | None = None, **popen_kw) -> Child:
         child = Child(
