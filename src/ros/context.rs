@@ -2,8 +2,16 @@
 //! for, secured when it asks for DDS Security. RustDDS reads neither `ROS_DOMAIN_ID`, the
 //! localhost variables nor the `ROS_SECURITY_*` ones, so they are applied here: with
 //! localhost-only, discovery and data stay on 127.0.0.1.
+//!
+//! No endpoint is created until the participant has announced itself: see
+//! [`FIRST_ANNOUNCEMENT_WAIT`].
+//!
+//! RustDDS reports through the `log` crate; `RUST_LOG` selects what of it reaches stderr (off when
+//! unset), e.g. `RUST_LOG=rustdds::discovery=info` names the participant id taken and every remote
+//! participant found — what to look at when a node is not discovered.
 
 use std::net::Ipv4Addr;
+use std::time::Duration;
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::Context;
@@ -11,9 +19,24 @@ use ros2_client::Context;
 use super::args::RosEnv;
 use super::security::{self, Plan};
 
+/// How long a new participant waits before its first endpoint exists. RustDDS sends the first
+/// participant announcement (SPDP) 100 ms after its discovery thread starts, but pushes the
+/// announcement of each new endpoint (SEDP) at once to every participant it has already heard
+/// from. A Fast DDS participant (rclpy) that receives SEDP from a participant it has not heard of
+/// yet drops it while marking it delivered, and then acknowledges the repair without ever
+/// processing it: the node, or some of its services or topics, never appear in rclpy's graph. The
+/// window is open whenever Fast DDS announces itself in those 100 ms, e.g. because a node started
+/// at the same moment made it re-announce (caught with tcpdump here, RELIABILITY.md "Nodes
+/// started together"). Waiting past the first announcement closes it; the margin is for a
+/// loaded machine.
+pub const FIRST_ANNOUNCEMENT_WAIT: Duration = Duration::from_millis(500);
+
 /// A ROS context for `env`; `enclave` is the `--enclave` argument. The plan says whether it is
 /// secured (the caller logs it: a Permissive fallback deserves a warning).
 pub fn create(env: &RosEnv, enclave: Option<&str>) -> anyhow::Result<(Context, Plan)> {
+    // Idempotent: a process that creates several contexts keeps the first logger.
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off"))
+        .try_init();
     let plan = security::plan(&env.security, enclave, security::BUILT_WITH_SECURITY)
         .map_err(|reason| anyhow::anyhow!("DDS Security: {reason}"))?;
     let mut builder = DomainParticipantBuilder::new(env.domain_id);
@@ -34,6 +57,8 @@ pub fn create(env: &RosEnv, enclave: Option<&str>) -> anyhow::Result<(Context, P
     let participant = builder
         .build()
         .map_err(|e| anyhow::anyhow!("cannot create {what}: {e:?}"))?;
+    // The context creates the first endpoints (ros_discovery_info and others).
+    std::thread::sleep(FIRST_ANNOUNCEMENT_WAIT);
     let context = Context::from_domain_participant(participant)
         .map_err(|e| anyhow::anyhow!("cannot create the ROS context: {e:?}"))?;
     Ok((context, plan))

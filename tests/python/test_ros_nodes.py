@@ -17,6 +17,7 @@ import pytest
 from rosgraph import (  # noqa: F401  (bins and probe are fixtures)
     DISCOVERY_TIMEOUT_S,
     REPO_ROOT,
+    Probe,
     bins,
     driver_command,
     finite_state,
@@ -398,7 +399,15 @@ def param_client(probe, node_name: str):
     from rclpy.parameter_client import AsyncParameterClient
 
     client = AsyncParameterClient(probe.node, node_name)
-    assert client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S), f"parameter services of {node_name}"
+    if not client.wait_for_services(timeout_sec=DISCOVERY_TIMEOUT_S):
+        # What rclpy does see tells a node never discovered from one whose services were not.
+        nodes = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in probe.node.get_node_names_and_namespaces())
+        services = sorted(name for name, _ in probe.node.get_service_names_and_types())
+        pytest.fail(
+            f"parameter services of {node_name} not found in {DISCOVERY_TIMEOUT_S} s; rclpy sees "
+            f"nodes {nodes} and services {services}",
+            pytrace=False,
+        )
     return client
 
 
@@ -473,6 +482,38 @@ def test_parameters_list_get_set_from_rclpy(bins, spawn, probe):
     r = set_param(probe, client, "battery.model", "ecm")
     assert r.successful, r.reason
     assert wait_until(lambda: driving_at(0.3), 5, "driving on the ECM battery").pack_voltage_v > 80.0
+
+
+# Nodes started with an rclpy participant, or with each other, used to miss rclpy's graph for good
+# (some of their services or topics, or the whole node): RustDDS announced their first endpoints
+# to the Fast DDS participant before announcing the participant itself, and Fast DDS then never
+# took those endpoints (src/ros/context.rs, FIRST_ANNOUNCEMENT_WAIT; RELIABILITY.md "Nodes
+# started together"). Before the fix, 3 of 9 rounds of this kind failed on the loaded machine.
+STARTED_TOGETHER_ROUNDS = 3
+STARTED_TOGETHER_NODES = 4
+
+
+def test_nodes_started_with_an_rclpy_participant_all_reach_its_graph(bins, spawn, dds_netns):
+    import rclpy
+    from rclpy.context import Context
+
+    for round_no in range(STARTED_TOGETHER_ROUNDS):
+        # A fresh rclpy participant each round: its first announcements go out while the nodes
+        # start, and it announces again for each node it finds.
+        context = Context()
+        rclpy.init(context=context)
+        observer = Probe(context)
+        names = [f"together_{round_no}_{i}" for i in range(STARTED_TOGETHER_NODES)]
+        children = [spawn([bins["vehicle_plant"], "--ros-args", "-r", f"__node:={name}"], name=name)
+                    for name in names]
+        try:
+            for name in names:
+                param_client(observer, f"/{name}")
+        finally:
+            observer.close()
+            rclpy.shutdown(context=context)
+        for child in children:
+            child.close()
 
 
 def test_params_file_and_p_apply_in_command_line_order(bins, spawn, probe, tmp_path):
