@@ -144,6 +144,17 @@ pub struct Limits {
 }
 
 impl Limits {
+    /// The limits that follow from the state of charge alone: what a step at `soc` starts from,
+    /// and all a state at rest (before any step) can say.
+    #[inline]
+    pub fn at_soc(soc: f64, battery: &BatteryParams) -> Self {
+        Self {
+            battery_empty: soc <= battery.soc_min,
+            battery_full: soc >= battery.soc_max,
+            ..Self::default()
+        }
+    }
+
     /// Did a traction-side limit (not regen) keep the vehicle from what was demanded?
     pub fn traction_limited(&self) -> bool {
         self.motor_torque
@@ -411,16 +422,10 @@ fn step_cells<const ECM: bool>(
     let rpm0 = transmission::radps_to_rpm(omega0);
 
     let soc = state.battery.soc;
-    let battery_empty = soc <= battery_params.soc_min;
-    let battery_full = soc >= battery_params.soc_max;
+    let mut limits = Limits::at_soc(soc, battery_params);
+    let (battery_empty, battery_full) = (limits.battery_empty, limits.battery_full);
     let (cell_voc, max_pack_power_w, ecm_source) =
         battery_source::<ECM>(battery_params, state, dt_s);
-
-    let mut limits = Limits {
-        battery_empty,
-        battery_full,
-        ..Limits::default()
-    };
 
     // Motor torque demand, envelope and SOC limit (eq. 14).
     let demand_nm = accelerator * motor.max_torque_nm;

@@ -1,7 +1,7 @@
 //! The plant's outputs as messages: one function per published type, no physics (everything
 //! is read from the model's [`State`] and [`Outputs`]).
 
-use crate::model::{Outputs, Params, Pedals, State};
+use crate::model::{Limits, Outputs, Params, Pedals, State};
 
 use super::msgs::{
     battery_state as bs, BatteryState, Header, Odometry, Time, Vector3, VehicleState,
@@ -38,6 +38,8 @@ pub fn outputs_at_rest(params: &Params, state: &State) -> Outputs {
         speed_mps: state.speed_mps,
         distance_m: state.distance_m,
         soc: state.battery.soc,
+        // A plant that starts full (or empty) says so before its first step.
+        limits: Limits::at_soc(state.battery.soc, &params.battery),
         ..Outputs::default()
     };
     out.battery.cell_voltage_v = cell_v;
@@ -184,4 +186,26 @@ pub fn odometry(state: &State, stamp_ns: u64, frames: &Frames) -> Odometry {
         ..Vector3::default()
     };
     odom
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config;
+
+    fn at_rest(overrides: &[&str]) -> Limits {
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let params = config::load(None, "vehicle_plant", &overrides).expect("valid overrides");
+        outputs_at_rest(&params, &State::new(&params)).limits
+    }
+
+    /// Regression: the state a plant publishes before its first step said `battery_full` false
+    /// for a pack that starts above `battery.soc_max` (test_faults.py's full-pack test saw it).
+    #[test]
+    fn a_plant_that_starts_full_or_empty_says_so_before_its_first_step() {
+        assert!(at_rest(&["battery.soc_max=0.95"]).battery_full);
+        assert!(at_rest(&["battery.soc_initial=0.13"]).battery_empty);
+        let normal = at_rest(&[]);
+        assert!(!normal.battery_full && !normal.battery_empty);
+    }
 }
