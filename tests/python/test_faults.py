@@ -560,8 +560,10 @@ def test_a_frozen_reliable_subscriber_cannot_cut_the_real_time_loop(bins, spawn,
           f"writers replaced, {summary['publishes_failed']} publishes refused, {summary['commands_received']} "
           f"commands received; driver: {soaklib.driver_counts(driver.stderr())}")
     assert summary["writers_replaced"] >= 1, summary
-    # Without the replacement the driver hears nothing from ≈ 8 s on: under half the steps
+    # Without the replacement the driver hears nothing from ≈ 8 s on: under half the states
     # would get a command. With it, only the 0.5 s refusal runs (and a loaded machine's skipped
-    # states: driver_model reads keep-last 10) go unanswered.
-    assert summary["commands_received"] >= 0.8 * summary["steps"], summary
+    # states: driver_model reads keep-last 10) go unanswered. Per state published, not per step:
+    # steps the plant catches up after a late tick publish one state between them (under load
+    # here, 4594 of 20647 steps were caught up and the driver answered 97 % of the states).
+    assert summary["commands_received"] >= 0.8 * summary["states_published"], summary
 
