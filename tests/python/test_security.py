@@ -239,6 +239,10 @@ def test_rust_intruder_cannot_command_or_read_the_secured_plant(bins, spawn, key
     env = unsecured() if intruder == "unsecured_rust" else secured(foreign_keystore)
     enclave = None if intruder == "unsecured_rust" else "/ev/operator"
     plant, observer = start_secured_plant(spawn, bins, keystore)
+    # The intruders join a running secured pair. Started together with it, three foreign-CA
+    # participants sometimes left the plant and observer retrying their own handshake for good
+    # (RustDDS; 4 of 29 runs, RELIABILITY.md "DDS Security").
+    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, lambda: f"the secured plant's state\n{plant.output()}{observer.output()}")
     # The control: a plant the intruder may talk to (unsecured, or of the intruder's keystore).
     spawn(
         node_cmd(bins["vehicle_plant"], enclave=enclave and "/ev/vehicle_plant", ns="/ctl"),
@@ -250,7 +254,6 @@ def test_rust_intruder_cannot_command_or_read_the_secured_plant(bins, spawn, key
     intruder_proc = spawn(node_cmd(bins["pedal_operator"], pedal, enclave=enclave), name="intruder", env=env)
     control_op = spawn(node_cmd(bins["pedal_operator"], pedal, enclave=enclave, ns="/ctl"), name="control_op", env=env)
 
-    wait_until(lambda: states_of(observer), 2 * DISCOVERY_TIMEOUT_S, lambda: f"the secured plant's state\n{plant.output()}{observer.output()}")
     control_s = hold_window(lambda: None, lambda: states_of(control_op), intruder, started)
     intruder_proc.kill()
     heard = states_of(intruder_proc)
