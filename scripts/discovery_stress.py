@@ -23,49 +23,50 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
-from rosgraph import Probe, node_binaries  # noqa: E402
+from rosgraph import new_probe, node_binaries  # noqa: E402
 
 LATER_GROUP_NODES = ("driver_model", "drive_cycle")
 
 
+def start(bins, exe: str, name: str, log_dir: Path):
+    log = open(log_dir / f"{name}.log", "wb")
+    proc = subprocess.Popen([str(bins[exe]), "--ros-args", "-r", f"__node:={name}"],
+                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+    return proc, log
+
+
+def stop(children) -> None:
+    """SIGTERM our own children by PID, SIGKILL what is left after 10 s."""
+    for proc, _ in children:
+        proc.terminate()
+    for proc, log in children:
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        log.close()
+
+
 def run_round(bins, groups: list[int], timeout_s: float, log_dir: Path, round_no: int):
     """[(node, seconds until its services were seen or the wait gave up, seen)] for one round."""
-    import rclpy
-    from rclpy.context import Context
     from rclpy.parameter_client import AsyncParameterClient
 
-    context = Context()
-    rclpy.init(context=context)
-    observer = Probe(context)
     children = []
     results = []
-    try:
-        for group_no, count in enumerate(groups):
-            names = []
-            for i in range(count):
-                exe = "vehicle_plant" if group_no == 0 else LATER_GROUP_NODES[i % len(LATER_GROUP_NODES)]
-                name = f"n{round_no}_{group_no}_{i}"
-                log = open(log_dir / f"{name}.log", "wb")
-                children.append((subprocess.Popen(
-                    [str(bins[exe]), "--ros-args", "-r", f"__node:={name}"],
-                    stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT), log))
-                names.append(name)
-            started = time.monotonic()
-            for name in names:
-                seen = AsyncParameterClient(observer.node, f"/{name}").wait_for_services(timeout_sec=timeout_s)
-                results.append((name, round(time.monotonic() - started, 2), seen))
-    finally:
-        for proc, log in children:  # by PID, our own children only
-            proc.terminate()
-        for proc, log in children:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-            log.close()
-        observer.close()
-        rclpy.shutdown(context=context)
+    with new_probe() as observer:
+        try:
+            for group_no, count in enumerate(groups):
+                names = [f"n{round_no}_{group_no}_{i}" for i in range(count)]
+                for i, name in enumerate(names):
+                    exe = "vehicle_plant" if group_no == 0 else LATER_GROUP_NODES[i % len(LATER_GROUP_NODES)]
+                    children.append(start(bins, exe, name, log_dir))
+                started = time.monotonic()
+                for name in names:
+                    seen = AsyncParameterClient(observer.node, f"/{name}").wait_for_services(timeout_sec=timeout_s)
+                    results.append((name, round(time.monotonic() - started, 2), seen))
+        finally:
+            stop(children)
     return results
 
 

@@ -423,7 +423,6 @@ fn step_cells<const ECM: bool>(
 
     let soc = state.battery.soc;
     let mut limits = Limits::at_soc(soc, battery_params);
-    let (battery_empty, battery_full) = (limits.battery_empty, limits.battery_full);
     let (cell_voc, max_pack_power_w, ecm_source) =
         battery_source::<ECM>(battery_params, state, dt_s);
 
@@ -439,7 +438,7 @@ fn step_cells<const ECM: bool>(
             EnvelopeRegion::OverSpeed => limits.motor_rpm = true,
         }
     }
-    if battery_empty {
+    if limits.battery_empty {
         torque_nm = 0.0;
     }
 
@@ -455,7 +454,7 @@ fn step_cells<const ECM: bool>(
         v0,
         omega0,
         available_nm,
-        !battery_full,
+        !limits.battery_full,
     );
     limits.regen_power = split.regen_power_limited;
     let resist_n = aero_n + rolling_n + split.regen_force_n + split.friction_force_n;

@@ -4,11 +4,13 @@
   else ``target/release``; ``scripts/test_python.sh`` builds them first).
 * ``bins`` (fixture), ``ros_args``: those executables, and their ``--ros-args`` command line.
 * ``Probe``: an rclpy node spinning in a background thread that records what it subscribes to and
-  publishes commands, with polling helpers that all have timeouts.
+  publishes commands, with polling helpers that all have timeouts; ``new_probe()``, one in a
+  fresh rclpy context.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import threading
@@ -155,6 +157,23 @@ class Probe:
         self._thread.join(timeout=5)
         self.executor.remove_node(self.node)
         self.node.destroy_node()
+
+
+@contextlib.contextmanager
+def new_probe():
+    """A Probe in a context (a DDS participant) of its own, shut down on exit: for a caller that
+    needs a fresh rclpy participant more than once in a test."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context)
+    probe = Probe(context)
+    try:
+        yield probe
+    finally:
+        probe.close()
+        rclpy.shutdown(context=context)
 
 
 @pytest.fixture(scope="module")

@@ -17,10 +17,10 @@ import pytest
 from rosgraph import (  # noqa: F401  (bins and probe are fixtures)
     DISCOVERY_TIMEOUT_S,
     REPO_ROOT,
-    Probe,
     bins,
     driver_command,
     finite_state,
+    new_probe,
     probe,
     ros_args,
     stamp_ns,
@@ -494,24 +494,15 @@ STARTED_TOGETHER_NODES = 4
 
 
 def test_nodes_started_with_an_rclpy_participant_all_reach_its_graph(bins, spawn, dds_netns):
-    import rclpy
-    from rclpy.context import Context
-
     for round_no in range(STARTED_TOGETHER_ROUNDS):
         # A fresh rclpy participant each round: its first announcements go out while the nodes
         # start, and it announces again for each node it finds.
-        context = Context()
-        rclpy.init(context=context)
-        observer = Probe(context)
-        names = [f"together_{round_no}_{i}" for i in range(STARTED_TOGETHER_NODES)]
-        children = [spawn([bins["vehicle_plant"], "--ros-args", "-r", f"__node:={name}"], name=name)
-                    for name in names]
-        try:
+        with new_probe() as observer:
+            names = [f"together_{round_no}_{i}" for i in range(STARTED_TOGETHER_NODES)]
+            children = [spawn([bins["vehicle_plant"], "--ros-args", "-r", f"__node:={name}"], name=name)
+                        for name in names]
             for name in names:
                 param_client(observer, f"/{name}")
-        finally:
-            observer.close()
-            rclpy.shutdown(context=context)
         for child in children:
             child.close()
 
