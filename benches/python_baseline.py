@@ -1,5 +1,5 @@
-"""The baseline a user would write instead: the same model (DESIGN.md §2, as src/model/ and
-src/sim.rs implement it) as a straightforward Python forward loop, one step per iteration.
+"""The baseline a user would write instead: the same model (DESIGN.md §2, as crates/ev_model/src/model/ and
+crates/ev_model/src/sim.rs implement it) as a straightforward Python forward loop, one step per iteration.
 
 Plain Python floats (per-element NumPy calls on scalars are slower than `math`; a fair baseline
 is not slowed down on purpose) and only the standard library plus PyYAML, so that the rclpy

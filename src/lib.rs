@@ -1,28 +1,23 @@
 //! ev_plant: a converted electric vehicle as a simulated plant — the forward-approach model of
-//! a converted safari vehicle (DESIGN.md §2), an offline simulator, and ROS 2 nodes around it.
+//! a converted safari vehicle (its paper; `docs/`), an offline simulator, and ROS 2 nodes around it.
 //!
-//! - [`model`]: the ROS-free physics, one file per component, stepped with an explicit `dt`.
-//! - [`cycle`]: drive cycles, built in and from CSV.
-//! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
+//! - [`model`], [`cycle`], [`route`], [`sim`], [`config`]: the ROS-free core, from the `ev_model`
+//!   crate (re-exported here).
 //! - [`bag`]: rosbag2 bags (MCAP) written and read natively.
-//! - [`config`]: parameter files and overrides.
 //! - [`study`]: parameter sweeps over the simulator, objectives, shards and plots.
-//! - [`route`]: grade along the road, by distance driven.
 //! - [`ros`]: the ROS 2 nodes (`vehicle_plant`, `driver_model`, `drive_cycle`).
 //! - [`trace`]: a run as time series; [`plot`] and [`report`] turn it into figures and a page.
 
 pub mod bag;
 pub mod compare;
-pub mod config;
-pub mod cycle;
 pub mod fuzzing;
 pub mod measured;
-pub mod model;
 pub mod output;
 pub mod plot;
 pub mod report;
 pub mod ros;
-pub mod route;
-pub mod sim;
 pub mod study;
 pub mod trace;
+
+// The ROS-free core, re-exported so `ev_plant::model` and friends keep their paths.
+pub use ev_model::{config, cycle, model, route, sim};

@@ -67,7 +67,7 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "wltc_class1",
         description: "WLTC class 1 (Low1, Medium1, Low1)",
-        csv: include_str!("../cycles/wltc_class1.csv"),
+        csv: include_str!("../../../cycles/wltc_class1.csv"),
         phases: &[
             ("Low", 0.0, 589.0),
             ("Medium", 589.0, 1022.0),
@@ -77,31 +77,31 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "wltc_class2",
         description: "WLTC class 2",
-        csv: include_str!("../cycles/wltc_class2.csv"),
+        csv: include_str!("../../../cycles/wltc_class2.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "wltc_class3a",
         description: "WLTC class 3a (v_max < 120 km/h variant)",
-        csv: include_str!("../cycles/wltc_class3a.csv"),
+        csv: include_str!("../../../cycles/wltc_class3a.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "wltc_class3b",
         description: "WLTC class 3b",
-        csv: include_str!("../cycles/wltc_class3b.csv"),
+        csv: include_str!("../../../cycles/wltc_class3b.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "nedc",
         description: "NEDC (ECE-15 x4 + EUDC)",
-        csv: include_str!("../cycles/nedc.csv"),
+        csv: include_str!("../../../cycles/nedc.csv"),
         phases: &[("ECE-15 x4", 0.0, 780.0), ("EUDC", 780.0, 1180.0)],
     },
     BuiltIn {
         name: "udds",
         description: "EPA UDDS (FTP-72)",
-        csv: include_str!("../cycles/udds.csv"),
+        csv: include_str!("../../../cycles/udds.csv"),
         phases: &[
             ("Cold transient", 0.0, 505.0),
             ("Stabilized", 505.0, 1369.0),
@@ -110,27 +110,27 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "hwfet",
         description: "EPA HWFET",
-        csv: include_str!("../cycles/hwfet.csv"),
+        csv: include_str!("../../../cycles/hwfet.csv"),
         phases: &[],
     },
     BuiltIn {
         name: "us06",
         description: "EPA US06",
-        csv: include_str!("../cycles/us06.csv"),
+        csv: include_str!("../../../cycles/us06.csv"),
         phases: &[],
     },
     BuiltIn {
         name: "safari_park",
         description:
             "SYNTHETIC low-speed game drive, <= 40 km/h, 25 stops (scripts/make_park_cycle.py)",
-        csv: include_str!("../cycles/safari_park.csv"),
+        csv: include_str!("../../../cycles/safari_park.csv"),
         phases: &[],
     },
 ];
 
 /// The lines of a CSV that hold data or the header, 1-based, trimmed: `#` comments and blank
 /// lines skipped (cycles and routes share the format).
-pub(crate) fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
     text.lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
@@ -139,7 +139,7 @@ pub(crate) fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 
 /// The header line (its number, text and columns) and the data lines after it.
 #[allow(clippy::type_complexity)]
-pub(crate) fn split_header(
+pub fn split_header(
     text: &str,
 ) -> Result<(usize, &str, Vec<&str>, impl Iterator<Item = (usize, &str)>), String> {
     let mut lines = data_lines(text);
@@ -149,7 +149,7 @@ pub(crate) fn split_header(
 }
 
 /// A data line's fields, which must be as many as the header's columns.
-pub(crate) fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String> {
+pub fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String> {
     let fields: Vec<&str> = line.split(',').map(str::trim).collect();
     if fields.len() == columns {
         Ok(fields)
@@ -162,7 +162,7 @@ pub(crate) fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String>
 }
 
 /// A grade in percent as an angle [rad], refused beyond 45°.
-pub(crate) fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
+pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
     if grade_pct.abs() > 100.0 {
         Err(format!("grade {grade_pct} % is steeper than 45°"))
     } else {

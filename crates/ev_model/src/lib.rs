@@ -1,0 +1,14 @@
+//! ev_model: the forward-approach model of a converted electric vehicle (the paper's safari
+//! vehicle by default), with no ROS, no clock and no I/O inside the physics.
+//!
+//! - [`model`]: the physics, one file per component, stepped with an explicit `dt`.
+//! - [`cycle`]: drive cycles, built in and from CSV text.
+//! - [`route`]: grade along the road, by distance driven.
+//! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
+//! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
+
+pub mod config;
+pub mod cycle;
+pub mod model;
+pub mod route;
+pub mod sim;
