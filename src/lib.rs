@@ -12,12 +12,13 @@ pub mod bag;
 pub mod compare;
 pub mod fuzzing;
 pub mod measured;
-pub mod output;
 pub mod plot;
 pub mod report;
 pub mod ros;
 pub mod study;
 pub mod trace;
 
+// Complete-or-absent output files, from the bag crate that writes its metadata that way.
+pub use ev_bag::output;
 // The ROS-free core, re-exported so `ev_plant::model` and friends keep their paths.
 pub use ev_model::{config, cycle, model, route, sim};

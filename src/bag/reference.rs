@@ -7,9 +7,9 @@ use std::path::Path;
 
 use anyhow::{bail, Context as _};
 
-use super::reader::Bag;
+use ev_bag::Bag;
 use crate::cycle::Cycle;
-use crate::ros::msgs::{Float64, RosType, VehicleState};
+use ev_msgs::{Float64, RosType, VehicleState};
 
 fn type_of<M: RosType>() -> String {
     format!("{}/msg/{}", M::PACKAGE, M::NAME)

@@ -25,7 +25,7 @@ use clap::Parser;
 use rayon::prelude::*;
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher};
 
-use ev_plant::bag::plant_topics::default_frames;
+use ev_plant::ros::plant_bag::default_frames;
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::{self, Inputs, Outputs, Params, State};

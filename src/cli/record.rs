@@ -20,7 +20,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use ev_plant::bag::cdr;
-use ev_plant::bag::plant_topics;
+use ev_plant::ros::plant_bag as plant_topics;
 use ev_plant::bag::{BagWriter, TopicId, WriterOptions};
 use ev_plant::ros::args::{resolve_topic, RosArgs, RosEnv};
 use ev_plant::ros::clock::system_now_ns;

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use ev_plant::bag::plant_topics::{default_frames, PlantTopics};
+use ev_plant::ros::plant_bag::{default_frames, PlantTopics};
 use ev_plant::bag::{BagWriter, WriterOptions};
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};

@@ -10,6 +10,7 @@
 //! - [`params`]: declared parameters, validated as a whole on every change.
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`plant_topics`]: the names and types of the topics the plant publishes.
+//! - [`plant_bag`]: those topics and their messages written into a bag (offline runs, recorder).
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).
 //! - [`stall`]: replacing a writer that a frozen reliable subscriber has wedged.
@@ -23,11 +24,13 @@ pub mod context;
 pub mod drive_cycle;
 pub mod driver;
 pub mod limits;
-pub mod msgs;
+// The messages, from the `ev_msgs` crate the bags use too (its `ros2` feature: publishable).
+pub use ev_msgs as msgs;
 pub mod node;
 pub mod operator;
 pub mod params;
 pub mod plant;
+pub mod plant_bag;
 pub mod plant_topics;
 pub mod report;
 pub mod safety;

@@ -1,5 +1,5 @@
 //! The topics `vehicle_plant` publishes, named and typed once: the node ([`super::plant`]),
-//! offline bags ([`crate::bag::plant_topics`]) and `fleet` all take them from here, so that a
+//! offline bags ([`super::plant_bag`]) and `fleet` all take them from here, so that a
 //! renamed or added topic reaches all three. Names are relative (a namespace applies), except
 //! the absolute `/clock`.
 

@@ -15,11 +15,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
 
-use super::cdr::{self, CdrEncode};
-use super::mcap_file::McapFile;
-use super::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
-use super::schema;
-use crate::ros::msgs::RosType;
+use crate::cdr::{self, CdrEncode};
+use crate::mcap_file::McapFile;
+use crate::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
+use crate::schema;
+use ev_msgs::RosType;
 
 /// Index of a topic in the bag (its order in metadata.yaml).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -365,9 +365,9 @@ impl Drop for BagWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bag::reader::Bag;
-    use crate::bag::recover::recover;
-    use crate::ros::msgs::{Float64, Header, Time, VehicleState};
+    use crate::reader::Bag;
+    use crate::recover::recover;
+    use ev_msgs::{Float64, Header, Time, VehicleState};
 
     fn state(step: u64) -> VehicleState {
         VehicleState {

@@ -11,7 +11,7 @@ use byteorder::LittleEndian;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::ros::msgs::{
+use ev_msgs::{
     BatteryState, Clock, DriverCommand, Float64, Header, Odometry, Time, VehicleState,
 };
 
@@ -266,7 +266,7 @@ impl CdrEncode for VehicleState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::msgs::Vector3;
+    use ev_msgs::Vector3;
 
     #[test]
     fn float64_is_header_then_eight_bytes() {

@@ -60,11 +60,11 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ),
     (
         "ev_plant/DriverCommand",
-        include_str!("../../msg/DriverCommand.msg"),
+        include_str!("../../../msg/DriverCommand.msg"),
     ),
     (
         "ev_plant/VehicleState",
-        include_str!("../../msg/VehicleState.msg"),
+        include_str!("../../../msg/VehicleState.msg"),
     ),
 ];
 

@@ -15,8 +15,8 @@ use anyhow::Context as _;
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::{MessageHeader, Record};
 
-use super::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
-use super::writer::library;
+use crate::metadata::{BagInfo, FileSummary, TopicEntry, DEFAULT_QOS_YAML};
+use crate::writer::library;
 
 /// What recovery did to one file.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -7,8 +7,8 @@ use std::path::Path;
 use anyhow::Context as _;
 use serde::de::DeserializeOwned;
 
-use super::cdr;
-use super::metadata::BagInfo;
+use crate::cdr;
+use crate::metadata::BagInfo;
 
 /// One stored message.
 #[derive(Debug, Clone, Copy)]

@@ -1,27 +1,35 @@
-//! The messages the nodes exchange, as serde structs that mirror the `.msg` definitions field for
+//! ev_msgs: the messages the nodes exchange and the bags store, as serde structs that mirror the `.msg` definitions field for
 //! field and in order (CDR has no field names: order and types are the wire format).
 //!
 //! Standard types are mirrored here rather than taken from `ros2-client`, which has no
 //! `std_msgs`, `sensor_msgs`, `nav_msgs` or `rosgraph_msgs`; the ev_plant types mirror
 //! `msg/DriverCommand.msg` and `msg/VehicleState.msg` (a Python test compares the two).
 
-use ros2_client::{Message, MessageTypeName};
 use serde::de::{Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeTuple, Serializer};
 use serde::{Deserialize, Serialize};
 
-/// A ROS type name for `create_topic`.
+/// A message's ROS type: package and name (`pkg/msg/Name`).
 pub trait RosType {
     const PACKAGE: &'static str;
     const NAME: &'static str;
-    fn type_name() -> MessageTypeName {
-        MessageTypeName::new(Self::PACKAGE, Self::NAME)
+
+    /// `pkg/msg/Name`, as bags and `ros2 topic` spell it.
+    fn full_type() -> String {
+        format!("{}/msg/{}", Self::PACKAGE, Self::NAME)
+    }
+
+    /// The type name `create_topic` takes.
+    #[cfg(feature = "ros2")]
+    fn type_name() -> ros2_client::MessageTypeName {
+        ros2_client::MessageTypeName::new(Self::PACKAGE, Self::NAME)
     }
 }
 
 macro_rules! ros_type {
     ($t:ty, $package:literal, $name:literal) => {
-        impl Message for $t {}
+        #[cfg(feature = "ros2")]
+        impl ros2_client::Message for $t {}
         impl RosType for $t {
             const PACKAGE: &'static str = $package;
             const NAME: &'static str = $name;
@@ -285,7 +293,7 @@ mod tests {
     /// beside the Python one, which compares against the generated rclpy type).
     #[test]
     fn vehicle_state_fields_follow_the_msg_file() {
-        let text = include_str!("../../msg/VehicleState.msg");
+        let text = include_str!("../../../msg/VehicleState.msg");
         let msg_fields: Vec<&str> = text
             .lines()
             .map(|l| l.split('#').next().unwrap().trim())

@@ -3,13 +3,13 @@
 //! [`report`] functions, so an offline bag and a live recording are interchangeable.
 
 use crate::model::{Outputs, Params, State};
-use crate::ros::args::expand_name;
-use crate::ros::msgs::{Clock, DriverCommand, Float64, Time};
-use crate::ros::plant;
-use crate::ros::plant_topics::{GraphTopic, OUTPUTS};
-use crate::ros::report::{self, Frames, StepContext};
+use super::args::expand_name;
+use super::msgs::{Clock, DriverCommand, Float64, Time};
+use super::plant;
+use super::plant_topics::{GraphTopic, OUTPUTS};
+use super::report::{self, Frames, StepContext};
 
-use super::writer::{BagWriter, TopicId};
+use crate::bag::{BagWriter, TopicId};
 
 /// What the nodes subscribe to (recordable too).
 pub const PLANT_INPUTS: &[GraphTopic] = &[
