@@ -10,7 +10,7 @@ use criterion::measurement::Measurement;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use ev_plant::config;
 use ev_plant::cycle::Cycle;
-use ev_plant::model::{self, Inputs, State};
+use ev_plant::model::{self, Caches, Inputs, State};
 use ev_plant::sim::{self, Driver, RunOptions};
 
 // Not `benches/cpu_clock.rs`: Cargo would take every file there for a bench target of its own.
@@ -40,11 +40,11 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
             || {
                 let mut s = State::new(&params);
                 s.speed_mps = 15.0;
-                s
+                (s, Caches::default())
             },
-            |state| {
+            |(state, caches)| {
                 for inputs in &pattern {
-                    black_box(model::step(&params, state, inputs, 0.01));
+                    black_box(model::step(&params, state, caches, inputs, 0.01));
                 }
             },
             BatchSize::SmallInput,
@@ -61,12 +61,12 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
                 s.speed_mps = 15.0;
                 let mut other = s.clone();
                 other.speed_mps = 12.0;
-                (s, other)
+                (s, Caches::default(), other, Caches::default())
             },
-            |(state, other)| {
+            |(state, caches, other, other_caches)| {
                 for inputs in &pattern[..500] {
-                    black_box(model::step(&params, state, inputs, 0.01));
-                    black_box(model::step(&params, other, inputs, 0.01));
+                    black_box(model::step(&params, state, caches, inputs, 0.01));
+                    black_box(model::step(&params, other, other_caches, inputs, 0.01));
                 }
             },
             BatchSize::SmallInput,
@@ -85,10 +85,10 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
         .collect();
     group.bench_function("battery_alone_1000_steps", |b| {
         b.iter_batched_ref(
-            || State::new(&params),
-            |state| {
+            || (State::new(&params), Caches::default()),
+            |(state, caches)| {
                 for &power_w in &pack_power_w {
-                    black_box(model::step_battery(&params, state, power_w, 0.01));
+                    black_box(model::step_battery(&params, state, caches, power_w, 0.01));
                 }
             },
             BatchSize::SmallInput,
@@ -96,8 +96,8 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
     });
     group.bench_function("driver_and_model_1000_steps", |b| {
         b.iter_batched_ref(
-            || (State::new(&params), Driver::default()),
-            |(state, driver)| {
+            || (State::new(&params), Caches::default(), Driver::default()),
+            |(state, caches, driver)| {
                 for k in 0..1000 {
                     let reference = 10.0 + (k as f64 * 0.01).sin();
                     let p = driver.command(&params, reference, state.speed_mps, 0.01);
@@ -106,7 +106,7 @@ fn step<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
                         brake: p.brake,
                         grade_rad: 0.0,
                     };
-                    black_box(model::step(&params, state, &inputs, 0.01));
+                    black_box(model::step(&params, state, caches, &inputs, 0.01));
                 }
             },
             BatchSize::SmallInput,

@@ -19,9 +19,11 @@ pub fn params_file(data: &[u8]) {
         if let Ok(params) = config::params_from_tree(tree, "fuzz.yaml") {
             // Accepted parameters must be usable: one step must not panic.
             let mut state = crate::model::State::new(&params);
+            let mut caches = crate::model::Caches::default();
             crate::model::step(
                 &params,
                 &mut state,
+                &mut caches,
                 &crate::model::Inputs {
                     accelerator: 1.0,
                     ..Default::default()

@@ -204,13 +204,14 @@ fn hold_cell_current(
 ) -> Vec<f64> {
     let b = &p.battery;
     let cells = f64::from(b.cells_total);
+    let mut gains = [ev_plant::model::GainCache::default(); 2];
     (0..steps)
         .map(|_| {
-            let source = b.ecm.step_source(battery.soc, rc, dt_s);
+            let source = b.ecm.step_source(battery.soc, rc, &mut gains, dt_s);
             // The power that draws exactly this current from the step's source.
             let cell_power_w =
                 (source.open_circuit_v - source.resistance_ohm * current_a) * current_a;
-            let out = ev_plant::model::ecm::step(
+            let out = ev_plant::model::cells::ecm_step(
                 b,
                 battery,
                 rc,

@@ -4,7 +4,7 @@
 //! PROPTEST_CASES for a longer search (scripts/nightly.sh style).
 
 use ev_plant::config;
-use ev_plant::model::{self, Inputs, Params, State};
+use ev_plant::model::{self, Caches, Inputs, Params, State};
 use proptest::prelude::*;
 use proptest::test_runner::{FileFailurePersistence, TestCaseError};
 
@@ -79,10 +79,11 @@ fn check_physical_run(
     commands: &[(Inputs, usize)],
 ) -> Result<u64, TestCaseError> {
     let mut state = State::new(p);
+    let mut caches = Caches::default();
     let mut steps = 0u64;
     for (inputs, hold) in commands {
         for _ in 0..*hold {
-            let out = model::step(p, &mut state, inputs, dt);
+            let out = model::step(p, &mut state, &mut caches, inputs, dt);
             steps += 1;
             prop_assert!(
                 state.speed_mps.is_finite() && state.speed_mps >= 0.0,

@@ -25,14 +25,14 @@ use clap::Parser;
 use rayon::prelude::*;
 use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher};
 
-use ev_plant::ros::plant_bag::default_frames;
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
-use ev_plant::model::{self, Inputs, Outputs, Params, State};
+use ev_plant::model::{self, Caches, Inputs, Outputs, Params, State};
 use ev_plant::ros::args::RosEnv;
 use ev_plant::ros::clock::{set_realtime_priority, CycleClock, Ticker};
 use ev_plant::ros::msgs::{BatteryState, Float64, Odometry, RosType, VehicleState};
 use ev_plant::ros::node::{qos, shutdown_signal};
+use ev_plant::ros::plant_bag::default_frames;
 use ev_plant::ros::plant_topics::{
     Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, MOTOR_SPEED, MOTOR_TORQUE,
     ODOM, SPEED, STATE,
@@ -125,6 +125,7 @@ struct CarPublishers {
 struct Car {
     pubs: CarPublishers,
     state: State,
+    caches: Caches,
     last: Outputs,
     driver: Driver,
     cycle: CycleClock,
@@ -229,6 +230,7 @@ fn create_car(
     Ok(Car {
         pubs,
         state,
+        caches: Caches::default(),
         last,
         driver: Driver::default(),
         cycle: CycleClock::new(cycle.clone(), true),
@@ -249,7 +251,7 @@ impl Car {
             brake: pedals.brake,
             grade_rad,
         };
-        self.last = model::step(params, &mut self.state, &inputs, dt_s);
+        self.last = model::step(params, &mut self.state, &mut self.caches, &inputs, dt_s);
         StepContext {
             reference_mps: reference,
             pedals,

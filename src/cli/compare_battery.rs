@@ -9,7 +9,7 @@ use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
 
 use ev_plant::cycle::Cycle;
-use ev_plant::model::{self, BatteryModel, Params, State};
+use ev_plant::model::{self, BatteryModel, Caches, Params, State};
 use ev_plant::output::write_file;
 use ev_plant::sim::{self, RunOptions, Summary};
 
@@ -57,6 +57,7 @@ fn sampled(k: u64, dt_s: f64) -> bool {
 
 fn pulse(params: &Params, dt_s: f64) -> Trace {
     let mut state = State::new(params);
+    let mut caches = Caches::default();
     let mut trace = Trace::default();
     let cells_series = f64::from(params.battery.cells_series);
     trace.push(0.0, state.cell_rest_voltage_v(params) * cells_series, 0.0);
@@ -68,6 +69,7 @@ fn pulse(params: &Params, dt_s: f64) -> Trace {
         let out = model::step_battery(
             params,
             &mut state,
+            &mut caches,
             if on { PULSE_POWER_W } else { 0.0 },
             dt_s,
         );

@@ -35,7 +35,7 @@ use ros2_client::{MessageInfo, ParameterValue, Publisher, Subscription};
 use serde::Serialize;
 
 use crate::cycle::Cycle;
-use crate::model::{self, Inputs, Outputs, Params, Pedals, State};
+use crate::model::{self, Caches, Inputs, Outputs, Params, Pedals, State};
 use crate::route::{Route, RouteCursor};
 use crate::sim::{ns_to_s, step_ns, Driver};
 
@@ -329,6 +329,7 @@ struct Plant {
     model: Arc<Params>,
     version: u64,
     state: State,
+    caches: Caches,
     last: Outputs,
     driver: Driver,
     gate: CommandGate,
@@ -411,6 +412,7 @@ impl Plant {
             model,
             version: p.version(),
             state,
+            caches: Caches::default(),
             last,
             driver: Driver::default(),
             gate: CommandGate::default(),
@@ -559,7 +561,13 @@ impl Plant {
         };
         let end_ns = t_ns + self.tick_ns;
         for _ in 0..self.substeps {
-            self.last = model::step(&self.model, &mut self.state, &inputs, self.model_dt_s);
+            self.last = model::step(
+                &self.model,
+                &mut self.state,
+                &mut self.caches,
+                &inputs,
+                self.model_dt_s,
+            );
             self.limit_log
                 .update(end_ns, &self.model, &self.last, |level, line| {
                     node.log(level, line)

@@ -1,13 +1,13 @@
 //! The live plant's topics in a bag: the same names (relative, under a namespace), types and
-//! messages `vehicle_plant` publishes (DESIGN.md §4), built by the ROS layer's own
+//! messages `vehicle_plant` publishes (README "ROS 2 nodes"), built by the ROS layer's own
 //! [`report`] functions, so an offline bag and a live recording are interchangeable.
 
-use crate::model::{Outputs, Params, State};
 use super::args::expand_name;
 use super::msgs::{Clock, DriverCommand, Float64, Time};
 use super::plant;
 use super::plant_topics::{GraphTopic, OUTPUTS};
 use super::report::{self, Frames, StepContext};
+use crate::model::{Outputs, Params, State};
 
 use crate::bag::{BagWriter, TopicId};
 
@@ -116,7 +116,7 @@ mod tests {
     use super::*;
     use crate::bag::cdr::{self, CdrEncode};
     use crate::bag::{Bag, WriterOptions};
-    use crate::model::{self, Inputs};
+    use crate::model::{self, Caches, Inputs};
     use crate::ros::msgs::RosType;
     use crate::ros::plant_topics::{
         Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
@@ -142,13 +142,14 @@ mod tests {
     fn a_step_is_written_as_the_plant_publishes_it() {
         let params = crate::config::load(None, plant::NAME, &[]).expect("embedded parameters");
         let mut state = State::new(&params);
+        let mut caches = Caches::default();
         let inputs = Inputs {
             accelerator: 0.5,
             ..Inputs::default()
         };
         let mut out = report::outputs_at_rest(&params, &state);
         for _ in 0..50 {
-            out = model::step(&params, &mut state, &inputs, 0.01);
+            out = model::step(&params, &mut state, &mut caches, &inputs, 0.01);
         }
         let ctx = StepContext {
             stamp_ns: 500_000_000,

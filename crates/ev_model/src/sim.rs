@@ -317,6 +317,7 @@ pub fn drive(
         return Err(RunError::BadStep(dt.to_string()));
     }
     let mut state = State::new(params);
+    let mut caches = model::Caches::default();
     let mut driver_state = DriverState::default();
     let mut cursor = CycleCursor::default();
     let mut route_cursor = RouteCursor::default();
@@ -363,7 +364,7 @@ pub fn drive(
                 brake: pedals.brake,
                 grade_rad: grade,
             };
-            let outputs = model::step_prepared(params, &prepared, &mut state, &inputs);
+            let outputs = model::step_prepared(params, &prepared, &mut state, &mut caches, &inputs);
             let lap_ns = ((k + 1) * dt_ns).min(duration_ns);
             // lap_ns ≤ duration_ns fits an i64 (checked above).
             let t_lap = t0 + ns_to_s_signed(lap_ns as i64);

@@ -1,4 +1,4 @@
-//! Equivalent-circuit cell model (issue 9): open-circuit voltage from a table of SOC, a series
+//! Equivalent-circuit cell model (docs/model.md, "Battery"): open-circuit voltage from a table of SOC, a series
 //! resistance R0 and up to two RC branches, scaled to the pack as the generic model is
 //! (`N_s` in series, `N_p` in parallel). Selected with `battery.model: ecm`; SOC, limits and the
 //! ledger are the generic model's.
@@ -10,7 +10,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::battery::{self, BatteryParams, BatteryState, BatteryStep};
 use super::GainCache;
 
 /// Which cell model the pack uses (`battery.model`).
@@ -67,11 +66,11 @@ impl Default for EcmParams {
     }
 }
 
-/// The RC branches' voltages [V] (positive while discharging), and their gain caches.
+/// The RC branches' voltages [V] (positive while discharging). Their gains are per-run caches
+/// ([`super::Caches`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EcmState {
     pub rc_voltage_v: [f64; 2],
-    gains: [GainCache; 2],
 }
 
 /// The cell as a Thevenin source over one step: `V̄ = open_circuit_v − resistance_ohm·I` is the
@@ -81,12 +80,12 @@ pub struct StepSource {
     pub open_circuit_v: f64,
     pub resistance_ohm: f64,
     /// Per branch: `1 − exp(−dt/τ)` and the mean of `exp(−t/τ)` over the step.
-    gain: [f64; 2],
-    mean_decay: [f64; 2],
+    pub(crate) gain: [f64; 2],
+    pub(crate) mean_decay: [f64; 2],
 }
 
 impl EcmParams {
-    fn branches(&self) -> [(f64, f64); 2] {
+    pub(crate) fn branches(&self) -> [(f64, f64); 2] {
         [(self.r1_ohm, self.tau1_s), (self.r2_ohm, self.tau2_s)]
     }
 
@@ -102,7 +101,13 @@ impl EcmParams {
     /// The step's source: with `u = v0 − R·I`, the branch voltage is `R·I + u·exp(−t/τ)`, whose
     /// mean over the step is `R·I·(1 − m) + v0·m`, `m = τ·(1 − exp(−dt/τ))/dt`.
     #[inline]
-    pub fn step_source(&self, soc: f64, state: &mut EcmState, dt_s: f64) -> StepSource {
+    pub fn step_source(
+        &self,
+        soc: f64,
+        state: &EcmState,
+        gains: &mut [GainCache; 2],
+        dt_s: f64,
+    ) -> StepSource {
         let mut source = StepSource {
             open_circuit_v: self.open_circuit_voltage_v(soc),
             resistance_ohm: self.r0_ohm,
@@ -111,7 +116,7 @@ impl EcmParams {
         };
         for (k, (r, tau)) in self.branches().into_iter().enumerate() {
             if r > 0.0 {
-                let g = state.gains[k].gain(dt_s, tau);
+                let g = gains[k].gain(dt_s, tau);
                 let m = tau * g / dt_s;
                 source.gain[k] = g;
                 source.mean_decay[k] = m;
@@ -125,50 +130,5 @@ impl EcmParams {
     /// At rest (no current): OCV minus the branches' voltages [V].
     pub fn rest_voltage_v(&self, soc: f64, state: &EcmState) -> f64 {
         self.open_circuit_voltage_v(soc) - state.rc_voltage_v[0] - state.rc_voltage_v[1]
-    }
-}
-
-/// Draw `pack_power_w` (within `N·V̄oc²/4R̄`) for `dt_s`: current from power as in eq. 16 with
-/// the step's source, Coulomb counting for SOC, exact RC relaxation. `ohmic_loss_w` is the heat
-/// of R0 and of the branches' resistors over the step.
-#[inline]
-pub fn step(
-    params: &BatteryParams,
-    state: &mut BatteryState,
-    rc: &mut EcmState,
-    source: &StepSource,
-    pack_power_w: f64,
-    dt_s: f64,
-    filter_gain: f64,
-) -> BatteryStep {
-    let ecm = &params.ecm;
-    let cells = f64::from(params.cells_total);
-    let i = battery::cell_current_for_power_a(
-        source.open_circuit_v,
-        source.resistance_ohm,
-        pack_power_w * (1.0 / cells),
-    );
-    let cell_voltage_v = source.open_circuit_v - source.resistance_ohm * i;
-    let mut heat_j = ecm.r0_ohm * i * i * dt_s;
-    for (k, (r, tau)) in ecm.branches().into_iter().enumerate() {
-        if r > 0.0 {
-            let (g, v0) = (source.gain[k], rc.rc_voltage_v[k]);
-            let u = v0 - r * i;
-            // ∫ v²/R dt with v = R·I + u·e^(−t/τ); 1 − a² = g·(2 − g).
-            heat_j +=
-                r * i * i * dt_s + 2.0 * i * u * tau * g + u * u / r * 0.5 * tau * g * (2.0 - g);
-            rc.rc_voltage_v[k] = v0 + g * (r * i - v0);
-        }
-    }
-    state.soc = (state.soc - i * dt_s / (3600.0 * params.cell_capacity_ah)).clamp(0.0, 1.0);
-    // i* is not used by this model; kept filtered so a switch back starts from it.
-    state.filtered_current_a += filter_gain * (i - state.filtered_current_a);
-    BatteryStep {
-        cell_current_a: i,
-        cell_voltage_v,
-        pack_current_a: i * f64::from(params.cells_parallel),
-        pack_voltage_v: cell_voltage_v * f64::from(params.cells_series),
-        pack_power_w,
-        ohmic_loss_w: cells * heat_j / dt_s,
     }
 }

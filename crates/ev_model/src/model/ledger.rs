@@ -30,7 +30,69 @@ pub struct EnergyLedger {
     pub battery_ohmic_j: f64,
 }
 
+/// What one step moved, as the ledger books it: every energy is force × the step's
+/// displacement or power × dt (docs/model.md, "Energy ledger").
+#[derive(Debug, Clone, Copy)]
+pub struct StepFlows {
+    pub dt_s: f64,
+    /// `1/dt`, as the step computed it.
+    pub per_dt: f64,
+    pub distance_m: f64,
+    pub start_speed_mps: f64,
+    pub end_speed_mps: f64,
+    pub effective_mass_kg: f64,
+    pub pack_power_w: f64,
+    pub aux_w: f64,
+    pub traction_electrical_w: f64,
+    pub traction_shaft_w: f64,
+    pub tractive_n: f64,
+    /// A brake pedal was pressed: the regen and friction terms below are booked.
+    pub braking: bool,
+    pub regen_shaft_w: f64,
+    pub regen_electrical_w: f64,
+    pub regen_force_n: f64,
+    pub friction_force_n: f64,
+    pub aero_n: f64,
+    pub rolling_n: f64,
+    pub grade_n: f64,
+    pub battery_ohmic_w: f64,
+}
+
 impl EnergyLedger {
+    /// Book one step.
+    #[inline(always)]
+    pub fn record(&mut self, f: &StepFlows) {
+        let dt_s = f.dt_s;
+        let distance_m = f.distance_m;
+        self.battery_j += f.pack_power_w * dt_s;
+        self.auxiliary_j += f.aux_w * dt_s;
+        self.traction_electrical_j += f.traction_electrical_w * dt_s;
+        let traction_inverter_loss_j = (f.traction_electrical_w - f.traction_shaft_w) * dt_s;
+        let traction_drivetrain_loss_j =
+            (f.traction_shaft_w - f.tractive_n * distance_m * f.per_dt) * dt_s;
+        if f.braking {
+            self.motor_inverter_loss_j +=
+                traction_inverter_loss_j + (f.regen_shaft_w + f.regen_electrical_w) * dt_s;
+            self.drivetrain_loss_j += traction_drivetrain_loss_j
+                + (f.regen_force_n * distance_m - f.regen_shaft_w * dt_s);
+            self.friction_brake_j += f.friction_force_n * distance_m;
+            self.regen_wheel_j += f.regen_force_n * distance_m;
+            self.regen_recovered_j += -f.regen_electrical_w * dt_s;
+        } else {
+            // No brake pedal: every braking term above is an exact ±0, and a sum that starts at
+            // +0 is never −0, so leaving them out changes no bit of the ledger.
+            self.motor_inverter_loss_j += traction_inverter_loss_j;
+            self.drivetrain_loss_j += traction_drivetrain_loss_j;
+        }
+        self.aero_j += f.aero_n * distance_m;
+        self.rolling_j += f.rolling_n * distance_m;
+        self.grade_j += f.grade_n * distance_m;
+        self.kinetic_j += 0.5
+            * f.effective_mass_kg
+            * (f.end_speed_mps * f.end_speed_mps - f.start_speed_mps * f.start_speed_mps);
+        self.battery_ohmic_j += f.battery_ohmic_w * dt_s;
+    }
+
     /// Sum of the places energy went.
     pub fn accounted_j(&self) -> f64 {
         self.auxiliary_j

@@ -1,11 +1,19 @@
-//! The ROS-free model core: the paper's forward-approach EV model, corrected (DESIGN.md §2).
+//! The ROS-free model core: the paper's forward-approach EV model with its errors corrected
+//! (docs/model.md).
 //!
 //! Plain data in, plain data out: [`step`] advances a [`State`] by an explicit `dt` under a
 //! [`Params`] set and pedal [`Inputs`], and returns what happened as [`Outputs`]. No clock, no
-//! I/O, no allocation. Each component has its own file and parameter group.
+//! I/O, no allocation. The physical state is [`State`]; what only speeds a run up (memoized
+//! gains, a carried exponential, a table cursor) is in [`Caches`], kept beside it by the caller.
+//!
+//! Each component has its own file, parameter group and step output: the cells ([`cells`]: the
+//! generic model and the ECM behind one trait), the motor ([`motor`]: envelope and efficiency),
+//! the drivetrain ([`transmission`]), the brakes ([`brakes`]), the body ([`vehicle`]); the
+//! step is the short list of their calls below, and the [`ledger`] books what each did.
 
 pub mod battery;
 pub mod brakes;
+pub mod cells;
 pub mod driver;
 pub mod ecm;
 pub mod efficiency_map;
@@ -18,13 +26,17 @@ pub mod vehicle;
 
 pub use battery::{BatteryParams, BatteryState, BatteryStep};
 pub use brakes::{BrakeParams, BrakeSplit};
+pub use cells::{CellModel, EcmCells, GenericCells};
 pub use driver::{DriverParams, DriverState, PedalScales, Pedals};
 pub use ecm::{BatteryModel, EcmParams, EcmState};
 pub use efficiency_map::{EfficiencyMap, MapKind};
 pub use ledger::EnergyLedger;
-pub use motor::{EnvelopeRegion, MotorParams};
+pub use motor::{EnvelopeRegion, MotorParams, TractionTorque};
 pub use params::{AuxiliaryParams, ParamError, Params};
-pub use vehicle::{RoadParams, VehicleParams};
+pub use transmission::Drivetrain;
+pub use vehicle::{RoadLoad, RoadParams, VehicleParams};
+
+use cells::with_cell_model;
 
 /// Exact discrete gain of a first-order low-pass over one step: `1 − exp(−dt/τ)`.
 #[inline]
@@ -55,7 +67,7 @@ impl GainCache {
     }
 }
 
-/// The plant's state between steps.
+/// The plant's physical state between steps: what a run carries from one step to the next.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
     pub step: u64,
@@ -65,10 +77,6 @@ pub struct State {
     pub ledger: EnergyLedger,
     /// RC branch voltages of the equivalent-circuit battery (`battery.model: ecm`).
     pub ecm: EcmState,
-    battery_filter: GainCache,
-    exp_zone: battery::ExpZoneCache,
-    grade: vehicle::Grade,
-    envelope_cursor: motor::TableCursor,
 }
 
 impl State {
@@ -81,23 +89,13 @@ impl State {
             battery: BatteryState::new(&params.battery),
             ledger: EnergyLedger::default(),
             ecm: EcmState::default(),
-            battery_filter: GainCache::default(),
-            exp_zone: battery::ExpZoneCache::default(),
-            grade: vehicle::Grade::default(),
-            envelope_cursor: motor::TableCursor::default(),
         }
     }
 
     /// Cell voltage with no current flowing [V], as the selected battery model gives it: what
     /// a plant reports before its first step.
     pub fn cell_rest_voltage_v(&self, params: &Params) -> f64 {
-        let b = &params.battery;
-        match b.model {
-            BatteryModel::Generic => {
-                b.cell_open_circuit_voltage_v(self.battery.soc, self.battery.filtered_current_a)
-            }
-            BatteryModel::Ecm => b.ecm.rest_voltage_v(self.battery.soc, &self.ecm),
-        }
+        with_cell_model!(params.battery.model, C => C::rest_voltage_v(&params.battery, self))
     }
 
     /// Consumption so far [Wh/km]; 0 until a metre has been driven.
@@ -118,6 +116,20 @@ impl State {
             0.0
         }
     }
+}
+
+/// A run's caches: values that depend on a parameter and `dt` or on the previous step, kept so
+/// that a fixed-step loop does not recompute them. Not physics: a run starts with
+/// `Caches::default()` beside `State::new` and hands both to every step. The generic cell's
+/// `exp(−B·it)` is carried as a series from step to step (exact to rounding, not to the bit), so
+/// a run's bits depend on the caches starting fresh with its state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Caches {
+    battery_filter: GainCache,
+    exp_zone: battery::ExpZoneCache,
+    ecm_gains: [GainCache; 2],
+    grade: vehicle::Grade,
+    envelope_cursor: motor::TableCursor,
 }
 
 /// Inputs for one step.
@@ -152,6 +164,16 @@ impl Limits {
             battery_empty: soc <= battery.soc_min,
             battery_full: soc >= battery.soc_max,
             ..Self::default()
+        }
+    }
+
+    /// The motor's envelope bound the torque in `region`.
+    #[inline(always)]
+    pub fn bound_by(&mut self, region: EnvelopeRegion) {
+        match region {
+            EnvelopeRegion::Torque => self.motor_torque = true,
+            EnvelopeRegion::Power => self.motor_power = true,
+            EnvelopeRegion::OverSpeed => self.motor_rpm = true,
         }
     }
 
@@ -210,11 +232,44 @@ fn sanitize_pedal(value: f64) -> (f64, bool) {
 /// `number.min(b)` where `number` is never NaN (a sanitized pedal's torque, a validated
 /// parameter): the value `f64::min` gives there, including which zero, without its NaN select.
 #[inline(always)]
-fn min_of_number(number: f64, b: f64) -> f64 {
+pub(crate) fn min_of_number(number: f64, b: f64) -> f64 {
     if b < number {
         b
     } else {
         number
+    }
+}
+
+/// The inputs as the step applies them.
+#[derive(Clone, Copy)]
+struct Applied {
+    accelerator: f64,
+    brake: f64,
+    sanitized: bool,
+    grade_rad: f64,
+}
+
+impl Applied {
+    /// Pedals the state can trust (the brake wins over both pressed) and the road's grade.
+    #[inline(always)]
+    fn of(inputs: &Inputs, road: &RoadParams) -> Self {
+        let (mut accelerator, bad_a) = sanitize_pedal(inputs.accelerator);
+        let (brake, bad_b) = sanitize_pedal(inputs.brake);
+        let both = accelerator > 0.0 && brake > 0.0;
+        if both {
+            accelerator = 0.0;
+        }
+        let extra_grade_rad = if inputs.grade_rad.is_finite() {
+            inputs.grade_rad
+        } else {
+            0.0
+        };
+        Self {
+            accelerator,
+            brake,
+            sanitized: bad_a || bad_b || both,
+            grade_rad: road.grade_deg.to_radians() + extra_grade_rad,
+        }
     }
 }
 
@@ -243,68 +298,6 @@ fn integrate_motion(
     }
 }
 
-/// The cells as a source over a step: the open-circuit cell voltage, the pack's power limit, and
-/// for the ECM (`ECM`, i.e. `battery.model: ecm`) its mean-over-the-step Thevenin equivalent
-/// (the generic model's is V_oc behind R0).
-#[inline(always)]
-fn battery_source<const ECM: bool>(
-    battery_params: &BatteryParams,
-    state: &mut State,
-    dt_s: f64,
-) -> (f64, f64, Option<ecm::StepSource>) {
-    let soc = state.battery.soc;
-    if ECM {
-        let source = battery_params.ecm.step_source(soc, &mut state.ecm, dt_s);
-        let max_w = battery::pack_power_limit_w(
-            battery_params.cells_total,
-            source.open_circuit_v,
-            source.resistance_ohm,
-        );
-        (source.open_circuit_v, max_w, Some(source))
-    } else {
-        let it = battery_params.extracted_charge_ah(soc);
-        let exp_zone = state.exp_zone.exp_neg(battery_params.cell_b_per_ah, it);
-        let voc = battery_params.cell_open_circuit_voltage_at_v(
-            it,
-            state.battery.filtered_current_a,
-            exp_zone,
-        );
-        (voc, battery_params.max_pack_power_w(voc), None)
-    }
-}
-
-/// Draw `pack_power_w` (within the limit of [`battery_source`]) from the selected cell model.
-#[inline(always)]
-fn battery_draw(
-    battery_params: &BatteryParams,
-    state: &mut State,
-    cell_voc: f64,
-    ecm_source: Option<&ecm::StepSource>,
-    pack_power_w: f64,
-    dt_s: f64,
-    filter_gain: f64,
-) -> BatteryStep {
-    match ecm_source {
-        None => battery::step(
-            battery_params,
-            &mut state.battery,
-            cell_voc,
-            pack_power_w,
-            dt_s,
-            filter_gain,
-        ),
-        Some(source) => ecm::step(
-            battery_params,
-            &mut state.battery,
-            &mut state.ecm,
-            source,
-            pack_power_w,
-            dt_s,
-            filter_gain,
-        ),
-    }
-}
-
 /// The battery alone for one step (a load pulse, a bench test): draw `pack_power_w` (positive
 /// discharging), limited to what the pack can give, from the selected cell model. Updates SOC
 /// and the cell model's state only; the vehicle and the ledger are untouched.
@@ -312,25 +305,25 @@ fn battery_draw(
 pub fn step_battery(
     params: &Params,
     state: &mut State,
+    caches: &mut Caches,
     pack_power_w: f64,
     dt_s: f64,
 ) -> BatteryStep {
-    let (cell_voc, max_pack_power_w, source) = match params.battery.model {
-        BatteryModel::Generic => battery_source::<false>(&params.battery, state, dt_s),
-        BatteryModel::Ecm => battery_source::<true>(&params.battery, state, dt_s),
-    };
-    let filter_gain = state
-        .battery_filter
-        .gain(dt_s, params.battery.current_filter_tau_s);
-    battery_draw(
-        &params.battery,
-        state,
-        cell_voc,
-        source.as_ref(),
-        pack_power_w.min(max_pack_power_w),
-        dt_s,
-        filter_gain,
-    )
+    with_cell_model!(params.battery.model, C => {
+        let (cell_voc, max_pack_power_w, source) = C::source(&params.battery, state, caches, dt_s);
+        let filter_gain = caches
+            .battery_filter
+            .gain(dt_s, params.battery.current_filter_tau_s);
+        C::draw(
+            &params.battery,
+            state,
+            cell_voc,
+            &source,
+            pack_power_w.min(max_pack_power_w),
+            dt_s,
+            filter_gain,
+        )
+    })
 }
 
 /// Most torque reductions a battery-limited step tries before clamping the power (a map's
@@ -357,20 +350,26 @@ impl Prepared {
 
 /// Advance the plant by `dt_s` (> 0). Forces are evaluated at the start of the step and held
 /// over it; displacement is exact for constant acceleration, and shaft power is torque times the
-/// mean motor speed over the step, so the energy ledger closes to rounding.
+/// mean motor speed over the step, so the energy ledger closes to rounding (docs/model.md).
 // Always inlined: one call site per loop, and the caller drops the outputs it does not read.
 #[inline(always)]
-pub fn step(params: &Params, state: &mut State, inputs: &Inputs, dt_s: f64) -> Outputs {
+pub fn step(
+    params: &Params,
+    state: &mut State,
+    caches: &mut Caches,
+    inputs: &Inputs,
+    dt_s: f64,
+) -> Outputs {
     // A caller whose dt or parameters may change between steps: the gain comes from the cache
     // (the same value `Prepared::new` computes).
-    let battery_filter_gain = state
+    let battery_filter_gain = caches
         .battery_filter
         .gain(dt_s, params.battery.current_filter_tau_s);
     let prepared = Prepared {
         dt_s,
         battery_filter_gain,
     };
-    step_prepared(params, &prepared, state, inputs)
+    step_prepared(params, &prepared, state, caches, inputs)
 }
 
 /// [`step`] with the per-run constants computed by the caller; `prepared` must come from
@@ -380,200 +379,253 @@ pub fn step_prepared(
     params: &Params,
     prepared: &Prepared,
     state: &mut State,
+    caches: &mut Caches,
     inputs: &Inputs,
 ) -> Outputs {
-    // One copy of the step per cell model: the generic model's copy tests no model and carries
-    // no (empty) ECM source through the step.
-    match params.battery.model {
-        BatteryModel::Generic => step_cells::<false>(params, prepared, state, inputs),
-        BatteryModel::Ecm => step_cells::<true>(params, prepared, state, inputs),
+    // One copy of the step per cell model: none tests the model inside.
+    with_cell_model!(params.battery.model, C => step_with::<C>(params, prepared, state, caches, inputs))
+}
+
+/// What the traction side did over the step: torque after every limit, the wheel force, the
+/// motion it gave, and the shaft and electrical power it took.
+#[derive(Clone, Copy)]
+struct Traction {
+    torque_nm: f64,
+    tractive_n: f64,
+    end_speed_mps: f64,
+    distance_m: f64,
+    acceleration_mps2: f64,
+    shaft_w: f64,
+    electrical_w: f64,
+}
+
+/// The step's forces on the body, held over the step.
+#[derive(Clone, Copy)]
+struct Body {
+    start_speed_mps: f64,
+    grade_n: f64,
+    /// Drag, rolling resistance and both brakes: they only oppose motion.
+    resist_n: f64,
+    inverse_mass_per_kg: f64,
+    dt_s: f64,
+    /// `1/dt`, computed once per step off the state's dependency chain.
+    per_dt: f64,
+}
+
+impl Body {
+    #[inline(always)]
+    fn motion(&self, tractive_n: f64) -> (f64, f64, f64) {
+        integrate_motion(
+            self.start_speed_mps,
+            tractive_n - self.grade_n,
+            self.resist_n,
+            self.inverse_mass_per_kg,
+            self.dt_s,
+        )
     }
 }
 
-/// [`step_prepared`] for one cell model (`ECM`: `battery.model: ecm`).
+/// Motor torque through the drivetrain into motion, then the motor's electrical power; when
+/// that exceeds what the cells can give (`V_oc²/4R0` less the auxiliaries), the torque is
+/// scaled down. With constant efficiencies one pass is enough (a smaller torque never raises the
+/// mean speed); a map is not linear in torque, so its scaling repeats until within the budget.
 #[inline(always)]
-fn step_cells<const ECM: bool>(
+fn traction(
+    motor: &MotorParams,
+    drivetrain: &Drivetrain,
+    body: &Body,
+    torque_nm: f64,
+    traction_budget_w: f64,
+    limits: &mut Limits,
+) -> Traction {
+    let per_dt = body.per_dt;
+    let mut torque_nm = torque_nm;
+    let mut tractive_n = drivetrain.tractive_force_n(torque_nm);
+    let (mut v1, mut distance_m, mut accel) = body.motion(tractive_n);
+    // Mean shaft speed over the step: ω̄·dt = d·G/R_w.
+    let shaft_angle_per_m = drivetrain.shaft_angle_per_m();
+    let mean_rpm =
+        |distance_m: f64| transmission::radps_to_rpm(distance_m * shaft_angle_per_m * per_dt);
+    let mut shaft_w = torque_nm * distance_m * shaft_angle_per_m * per_dt;
+    let mut electrical_w = motor.electrical_power_at_w(shaft_w, mean_rpm(distance_m), torque_nm);
+    if electrical_w > traction_budget_w {
+        limits.battery_power = true;
+        for _ in 0..BATTERY_LIMIT_PASSES {
+            let scale = (traction_budget_w / electrical_w).max(0.0);
+            torque_nm *= scale;
+            tractive_n = drivetrain.tractive_force_n(torque_nm);
+            (v1, distance_m, accel) = body.motion(tractive_n);
+            shaft_w = torque_nm * distance_m * shaft_angle_per_m * per_dt;
+            electrical_w = motor.electrical_power_at_w(shaft_w, mean_rpm(distance_m), torque_nm);
+            if torque_nm == 0.0 || electrical_w <= traction_budget_w * (1.0 + 1e-12) {
+                break;
+            }
+        }
+        electrical_w = electrical_w.min(traction_budget_w.max(0.0));
+    }
+    Traction {
+        torque_nm,
+        tractive_n,
+        end_speed_mps: v1,
+        distance_m,
+        acceleration_mps2: accel,
+        shaft_w,
+        electrical_w,
+    }
+}
+
+/// The regen half of the brake split through the motor at the step's mean speed: shaft power
+/// (positive absorbed) and electrical power (negative charging). Only a brake pedal puts regen
+/// through the motor; without one the split is all +0, its cap cannot bind, and the powers are
+/// the exact zeros the braking branch would give (+0 at the shaft, ±0 electrical), so every sum
+/// that adds them is the same without them.
+#[inline(always)]
+fn regen(
+    params: &Params,
+    split: &mut BrakeSplit,
+    braking: bool,
+    mean_motor_speed_radps: f64,
+    limits: &mut Limits,
+) -> (f64, f64) {
+    if !braking {
+        return (0.0, -0.0);
+    }
+    // The regen limit was set at the step's start speed; a vehicle that speeds up while braking
+    // (downhill) would push more than the limit through the motor at the mean speed. Friction
+    // takes that excess: the total brake force, and so the motion, stay as integrated.
+    if split.cap_regen_power(
+        &params.vehicle,
+        mean_motor_speed_radps,
+        params.brakes.max_regen_power_w,
+    ) {
+        limits.regen_power = true;
+    }
+    let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
+    let regen_electrical_w = params.motor.electrical_power_at_w(
+        -regen_shaft_w,
+        transmission::radps_to_rpm(mean_motor_speed_radps),
+        split.regen_shaft_torque_nm,
+    );
+    (regen_shaft_w, regen_electrical_w)
+}
+
+/// [`step_prepared`] for one cell model: the components in the order the energy flows.
+#[inline(always)]
+fn step_with<C: CellModel>(
     params: &Params,
     prepared: &Prepared,
     state: &mut State,
+    caches: &mut Caches,
     inputs: &Inputs,
 ) -> Outputs {
     let dt_s = prepared.dt_s;
     let vehicle = &params.vehicle;
-    let motor = &params.motor;
-    let battery_params = &params.battery;
-
-    // Inputs the state can trust.
-    let (mut accelerator, bad_a) = sanitize_pedal(inputs.accelerator);
-    let (brake, bad_b) = sanitize_pedal(inputs.brake);
-    let both = accelerator > 0.0 && brake > 0.0;
-    if both {
-        accelerator = 0.0; // the brake wins
-    }
-    let extra_grade_rad = if inputs.grade_rad.is_finite() {
-        inputs.grade_rad
-    } else {
-        0.0
-    };
-    let grade_rad = params.road.grade_deg.to_radians() + extra_grade_rad;
+    let applied = Applied::of(inputs, &params.road);
+    let drivetrain = Drivetrain::engaged(vehicle);
 
     let v0 = state.speed_mps;
-    let omega0 = transmission::motor_speed_radps(vehicle, v0);
+    let omega0 = drivetrain.motor_speed_radps(v0);
     let rpm0 = transmission::radps_to_rpm(omega0);
 
-    let soc = state.battery.soc;
-    let mut limits = Limits::at_soc(soc, battery_params);
-    let (cell_voc, max_pack_power_w, ecm_source) =
-        battery_source::<ECM>(battery_params, state, dt_s);
+    // Cells: what the pack can give this step.
+    let mut limits = Limits::at_soc(state.battery.soc, &params.battery);
+    let (cell_voc, max_pack_power_w, source) = C::source(&params.battery, state, caches, dt_s);
 
-    // Motor torque demand, envelope and SOC limit (eq. 14).
-    let demand_nm = accelerator * motor.max_torque_nm;
-    let (available_nm, region) = motor.available_torque_from(rpm0, &mut state.envelope_cursor);
-    let mut torque_nm = min_of_number(demand_nm, available_nm);
-    // At (or beyond) the envelope the motor, not the pedal, sets the torque.
-    if demand_nm > 0.0 && demand_nm >= available_nm {
-        match region {
-            EnvelopeRegion::Torque => limits.motor_torque = true,
-            EnvelopeRegion::Power => limits.motor_power = true,
-            EnvelopeRegion::OverSpeed => limits.motor_rpm = true,
-        }
+    // Motor: the accelerator's torque within the envelope, none from an empty battery.
+    let motor_torque =
+        params
+            .motor
+            .traction_torque(applied.accelerator, rpm0, &mut caches.envelope_cursor);
+    if let Some(region) = motor_torque.bound_by {
+        limits.bound_by(region);
     }
-    if limits.battery_empty {
-        torque_nm = 0.0;
-    }
+    let torque_nm = if limits.battery_empty {
+        0.0
+    } else {
+        motor_torque.torque_nm
+    };
 
-    // Resisting forces at the start of the step.
-    let grade = *state.grade.update(grade_rad);
-    let aero_n = vehicle.aero_force_n(v0);
-    let rolling_n = vehicle.rolling_force_on_n(v0, &grade);
-    let grade_n = vehicle.grade_force_on_n(&grade);
+    // Body and brakes: the resisting forces at the start of the step.
+    let grade = *caches.grade.update(applied.grade_rad);
+    let road = vehicle.road_load(v0, &grade);
     let mut split = brakes::split(
         vehicle,
         &params.brakes,
-        brake,
+        applied.brake,
         v0,
         omega0,
-        available_nm,
+        motor_torque.available_nm,
         !limits.battery_full,
     );
     limits.regen_power = split.regen_power_limited;
-    let resist_n = aero_n + rolling_n + split.regen_force_n + split.friction_force_n;
     let effective_mass_kg = vehicle.effective_mass_kg();
-    // Reciprocals of parameters: computed off the state's dependency chain, multiplied on it.
-    let inverse_mass_per_kg = 1.0 / effective_mass_kg;
-    let per_dt = 1.0 / dt_s;
+    let body = Body {
+        start_speed_mps: v0,
+        grade_n: road.grade_n,
+        resist_n: road.aero_n + road.rolling_n + split.regen_force_n + split.friction_force_n,
+        // Reciprocals of parameters: computed off the state's dependency chain, multiplied on it.
+        inverse_mass_per_kg: 1.0 / effective_mass_kg,
+        dt_s,
+        per_dt: 1.0 / dt_s,
+    };
+    let per_dt = body.per_dt;
     let aux_w = min_of_number(params.auxiliary.power_w, max_pack_power_w);
 
-    let mut tractive_n = transmission::tractive_force_n(vehicle, torque_nm);
-    let (mut v1, mut distance_m, mut accel) = integrate_motion(
-        v0,
-        tractive_n - grade_n,
-        resist_n,
-        inverse_mass_per_kg,
-        dt_s,
+    // Traction within the cells' budget, then regen at the step's mean motor speed.
+    let drive = traction(
+        &params.motor,
+        &drivetrain,
+        &body,
+        torque_nm,
+        max_pack_power_w - aux_w,
+        &mut limits,
     );
-    // Mean shaft speed over the step: ω̄·dt = d·G/R_w.
-    let shaft_angle_per_m = vehicle.gear_ratio / vehicle.wheel_radius_m;
-    let mean_rpm =
-        |distance_m: f64| transmission::radps_to_rpm(distance_m * shaft_angle_per_m * per_dt);
-    let mut traction_shaft_w = torque_nm * distance_m * shaft_angle_per_m * per_dt;
-    let mut traction_electrical_w =
-        motor.electrical_power_at_w(traction_shaft_w, mean_rpm(distance_m), torque_nm);
+    let distance_m = drive.distance_m;
+    let braking = applied.brake > 0.0;
+    let (regen_shaft_w, regen_electrical_w) = regen(
+        params,
+        &mut split,
+        braking,
+        distance_m * drivetrain.shaft_angle_per_m() * per_dt,
+        &mut limits,
+    );
 
-    // The cells cannot give more than V_oc²/4R0. With constant efficiencies scaling the torque
-    // down by the excess is enough in one pass (a smaller torque never raises the mean speed); a
-    // map is not linear in torque, so its scaling repeats until within the budget.
-    let traction_budget_w = max_pack_power_w - aux_w;
-    if traction_electrical_w > traction_budget_w {
-        limits.battery_power = true;
-        for _ in 0..BATTERY_LIMIT_PASSES {
-            let scale = (traction_budget_w / traction_electrical_w).max(0.0);
-            torque_nm *= scale;
-            tractive_n = transmission::tractive_force_n(vehicle, torque_nm);
-            (v1, distance_m, accel) = integrate_motion(
-                v0,
-                tractive_n - grade_n,
-                resist_n,
-                inverse_mass_per_kg,
-                dt_s,
-            );
-            traction_shaft_w = torque_nm * distance_m * shaft_angle_per_m * per_dt;
-            traction_electrical_w =
-                motor.electrical_power_at_w(traction_shaft_w, mean_rpm(distance_m), torque_nm);
-            if torque_nm == 0.0 || traction_electrical_w <= traction_budget_w * (1.0 + 1e-12) {
-                break;
-            }
-        }
-        traction_electrical_w = traction_electrical_w.min(traction_budget_w.max(0.0));
-    }
-
-    // Only a brake pedal puts regen through the motor. Without one the split is all +0, its cap
-    // cannot bind, and the regen powers are the exact zeros the braking branch would give (+0 at
-    // the shaft, ±0 electrical): every sum below that adds them is the same without them.
-    let braking = brake > 0.0;
-    let (regen_shaft_w, regen_electrical_w) = if braking {
-        // The regen limit was set at the step's start speed; a vehicle that speeds up while
-        // braking (downhill) would push more than the limit through the motor at the mean speed.
-        // Friction takes that excess: the total brake force, and so the motion, stay as
-        // integrated.
-        let mean_motor_speed_radps = distance_m * shaft_angle_per_m * per_dt;
-        if split.cap_regen_power(
-            vehicle,
-            mean_motor_speed_radps,
-            params.brakes.max_regen_power_w,
-        ) {
-            limits.regen_power = true;
-        }
-        let regen_shaft_w = split.regen_shaft_torque_nm * mean_motor_speed_radps;
-        let regen_electrical_w = motor.electrical_power_at_w(
-            -regen_shaft_w,
-            transmission::radps_to_rpm(mean_motor_speed_radps),
-            split.regen_shaft_torque_nm,
-        );
-        (regen_shaft_w, regen_electrical_w)
-    } else {
-        (0.0, -0.0)
-    };
-    let pack_power_w = traction_electrical_w + regen_electrical_w + aux_w;
-
-    let battery_step = battery_draw(
-        battery_params,
+    // Cells: the step's draw.
+    let pack_power_w = drive.electrical_w + regen_electrical_w + aux_w;
+    let battery_step = C::draw(
+        &params.battery,
         state,
         cell_voc,
-        ecm_source.as_ref(),
+        &source,
         pack_power_w,
         dt_s,
         prepared.battery_filter_gain,
     );
 
-    // Ledger: every term is force × the same displacement, or power × dt.
-    let m = &mut state.ledger;
-    m.battery_j += pack_power_w * dt_s;
-    m.auxiliary_j += aux_w * dt_s;
-    m.traction_electrical_j += traction_electrical_w * dt_s;
-    let traction_inverter_loss_j = (traction_electrical_w - traction_shaft_w) * dt_s;
-    let traction_drivetrain_loss_j = (traction_shaft_w - tractive_n * distance_m * per_dt) * dt_s;
-    if braking {
-        m.motor_inverter_loss_j +=
-            traction_inverter_loss_j + (regen_shaft_w + regen_electrical_w) * dt_s;
-        m.drivetrain_loss_j +=
-            traction_drivetrain_loss_j + (split.regen_force_n * distance_m - regen_shaft_w * dt_s);
-        m.friction_brake_j += split.friction_force_n * distance_m;
-        m.regen_wheel_j += split.regen_force_n * distance_m;
-        m.regen_recovered_j += -regen_electrical_w * dt_s;
-    } else {
-        // No brake pedal: every braking term above is an exact ±0, and a sum that starts at +0
-        // is never −0, so leaving them out changes no bit of the ledger.
-        m.motor_inverter_loss_j += traction_inverter_loss_j;
-        m.drivetrain_loss_j += traction_drivetrain_loss_j;
-    }
-    m.aero_j += aero_n * distance_m;
-    m.rolling_j += rolling_n * distance_m;
-    m.grade_j += grade_n * distance_m;
-    m.kinetic_j += 0.5 * effective_mass_kg * (v1 * v1 - v0 * v0);
-    m.battery_ohmic_j += battery_step.ohmic_loss_w * dt_s;
+    state.ledger.record(&ledger::StepFlows {
+        dt_s,
+        per_dt,
+        distance_m,
+        start_speed_mps: v0,
+        end_speed_mps: drive.end_speed_mps,
+        effective_mass_kg,
+        pack_power_w,
+        aux_w,
+        traction_electrical_w: drive.electrical_w,
+        traction_shaft_w: drive.shaft_w,
+        tractive_n: drive.tractive_n,
+        braking,
+        regen_shaft_w,
+        regen_electrical_w,
+        regen_force_n: split.regen_force_n,
+        friction_force_n: split.friction_force_n,
+        aero_n: road.aero_n,
+        rolling_n: road.rolling_n,
+        grade_n: road.grade_n,
+        battery_ohmic_w: battery_step.ohmic_loss_w,
+    });
 
-    state.speed_mps = v1;
+    state.speed_mps = drive.end_speed_mps;
     state.distance_m += distance_m;
     state.step += 1;
 
@@ -583,20 +635,20 @@ fn step_cells<const ECM: bool>(
         0.0
     };
     Outputs {
-        accelerator,
-        brake,
-        inputs_sanitized: bad_a || bad_b || both,
-        speed_mps: v1,
+        accelerator: applied.accelerator,
+        brake: applied.brake,
+        inputs_sanitized: applied.sanitized,
+        speed_mps: drive.end_speed_mps,
         distance_m: state.distance_m,
-        acceleration_mps2: accel,
+        acceleration_mps2: drive.acceleration_mps2,
         motor_speed_rpm: rpm0,
-        motor_torque_nm: torque_nm - regen_torque_nm,
-        motor_shaft_power_w: traction_shaft_w - regen_shaft_w,
-        grade_rad,
-        tractive_force_n: tractive_n,
-        aero_force_n: aero_n,
-        rolling_force_n: rolling_n,
-        grade_force_n: grade_n,
+        motor_torque_nm: drive.torque_nm - regen_torque_nm,
+        motor_shaft_power_w: drive.shaft_w - regen_shaft_w,
+        grade_rad: applied.grade_rad,
+        tractive_force_n: drive.tractive_n,
+        aero_force_n: road.aero_n,
+        rolling_force_n: road.rolling_n,
+        grade_force_n: road.grade_n,
         brakes: split,
         battery: battery_step,
         soc: state.battery.soc,

@@ -18,7 +18,7 @@ pub struct MotorParams {
     pub torque_curve_rpm: Vec<f64>,
     /// Envelope table: maximum shaft torque [N·m] at each speed.
     pub torque_curve_nm: Vec<f64>,
-    /// Optional efficiency or loss map of motor + inverter (issue 9); off by default.
+    /// Optional efficiency or loss map of motor + inverter (docs/model.md, "Motor"); off by default.
     #[serde(default)]
     pub efficiency_map: EfficiencyMap,
 }
@@ -27,6 +27,16 @@ pub struct MotorParams {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct TableCursor {
     index: usize,
+}
+
+/// What [`MotorParams::traction_torque`] gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TractionTorque {
+    /// Shaft torque the motor delivers [N·m].
+    pub torque_nm: f64,
+    /// `min(T_max, T_env)` at the speed: also the ceiling of the regen torque.
+    pub available_nm: f64,
+    pub bound_by: Option<EnvelopeRegion>,
 }
 
 /// Which part of the envelope bounds the torque at a speed.
@@ -124,6 +134,25 @@ impl MotorParams {
         }
     }
 
+    /// The motor's answer to the accelerator at a speed (eq. 14): the demand `a·T_max` bounded
+    /// by the envelope, and which part of the envelope bound it (`None` below it).
+    #[inline(always)]
+    pub fn traction_torque(
+        &self,
+        accelerator: f64,
+        speed_rpm: f64,
+        cursor: &mut TableCursor,
+    ) -> TractionTorque {
+        let demand_nm = accelerator * self.max_torque_nm;
+        let (available_nm, region) = self.available_torque_from(speed_rpm, cursor);
+        TractionTorque {
+            torque_nm: super::min_of_number(demand_nm, available_nm),
+            available_nm,
+            // At (or beyond) the envelope the motor, not the pedal, sets the torque.
+            bound_by: (demand_nm > 0.0 && demand_nm >= available_nm).then_some(region),
+        }
+    }
+
     /// `η_M·η_I`: the drive's efficiency between battery terminals and shaft.
     #[inline]
     pub fn drive_efficiency(&self) -> f64 {
@@ -150,7 +179,7 @@ impl MotorParams {
             .unwrap_or_else(|| self.electrical_power_w(shaft_power_w))
     }
 
-    /// The default envelope of DESIGN.md: `T_max` flat to the base speed of `peak_power_w`,
+    /// The default envelope (docs/model.md, "Parameters"): `T_max` flat to the base speed of `peak_power_w`,
     /// constant power above, zero above `max_speed_rpm`. An assumption: the paper's
     /// manufacturer curve is not published.
     pub fn constant_power_table(

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::transmission::{motor_speed_radps, radps_to_rpm, tractive_force_n};
 use super::vehicle::{Grade, GRAVITY_MPS2};
-use super::{step, EnvelopeRegion, Inputs, Params, State};
+use super::{step, Caches, EnvelopeRegion, Inputs, Params, State};
 
 /// km/h → m/s.
 pub const MPS_PER_KMH: f64 = 1.0 / 3.6;
@@ -239,6 +239,7 @@ pub fn acceleration(params: &Params, targets_mps: &[f64], dt_s: f64) -> Vec<Opti
     // A target at or above the steady top speed is never crossed: don't simulate towards it.
     let reachable = |v: f64| v < top_mps;
     let mut state = State::new(params);
+    let mut caches = Caches::default();
     let inputs = Inputs {
         accelerator: 1.0,
         brake: 0.0,
@@ -256,7 +257,7 @@ pub fn acceleration(params: &Params, targets_mps: &[f64], dt_s: f64) -> Vec<Opti
         }
         let v0 = state.speed_mps;
         let d0 = state.distance_m;
-        let out = step(params, &mut state, &inputs, dt_s);
+        let out = step(params, &mut state, &mut caches, &inputs, dt_s);
         for (target, mark) in targets_mps.iter().zip(marks.iter_mut()) {
             if mark.is_none() && out.speed_mps >= *target && out.acceleration_mps2 > 0.0 {
                 let tau_s = ((target - v0) / out.acceleration_mps2).clamp(0.0, dt_s);

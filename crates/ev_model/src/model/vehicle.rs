@@ -39,6 +39,16 @@ impl VehicleParams {
             * speed_mps
     }
 
+    /// The road-load forces at a speed on a grade (eqs. 3–6), as the step holds them.
+    #[inline(always)]
+    pub fn road_load(&self, speed_mps: f64, grade: &Grade) -> RoadLoad {
+        RoadLoad {
+            aero_n: self.aero_force_n(speed_mps),
+            rolling_n: self.rolling_force_on_n(speed_mps, grade),
+            grade_n: self.grade_force_on_n(grade),
+        }
+    }
+
     /// Rolling resistance coefficient at a speed (eq. 5, speed in km/h).
     #[inline]
     pub fn rolling_coefficient(&self, speed_mps: f64) -> f64 {
@@ -81,6 +91,15 @@ impl VehicleParams {
     pub fn effective_mass_kg(&self) -> f64 {
         self.mass_kg * self.rotary_inertia_factor
     }
+}
+
+/// The body's road-load forces [N]: drag and rolling resistance oppose motion; the grade force
+/// is signed (negative downhill).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RoadLoad {
+    pub aero_n: f64,
+    pub rolling_n: f64,
+    pub grade_n: f64,
 }
 
 /// A road grade with its sine and cosine, computed once while the grade stays the same.

@@ -2,9 +2,9 @@
 //! (`drag_coefficient = 0`) and constant rolling resistance (a huge
 //! `rolling_resistance_speed_ref_kmh`), so the acceleration integrates in closed form.
 
-use ev_plant::config;
-use ev_plant::model::performance::{self, Limit, MPS_PER_KMH};
-use ev_plant::model::{vehicle::GRAVITY_MPS2, Params};
+use ev_model::config;
+use ev_model::model::performance::{self, Limit, MPS_PER_KMH};
+use ev_model::model::{vehicle::GRAVITY_MPS2, Params};
 
 /// The simplified safari vehicle; the motor table regenerated densely (100 rpm) so that it is
 /// constant power above the base speed to well within the tolerance.

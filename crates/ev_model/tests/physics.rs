@@ -1,9 +1,9 @@
-//! The model against physics computable by hand (issue 2's acceptance list).
+//! The model against physics computable by hand (docs/model.md's equations).
 
-use ev_plant::config;
-use ev_plant::cycle::{self, Cycle};
-use ev_plant::model::{self, transmission, vehicle::GRAVITY_MPS2, Inputs, Params, State};
-use ev_plant::sim::{self, RunOptions};
+use ev_model::config;
+use ev_model::cycle::{self, Cycle};
+use ev_model::model::{self, transmission, vehicle::GRAVITY_MPS2, Caches, Inputs, Params, State};
+use ev_model::sim::{self, RunOptions};
 
 fn safari() -> Params {
     config::load(None, "vehicle_plant", &[]).expect("embedded parameters are valid")
@@ -17,8 +17,9 @@ fn with(overrides: &[&str]) -> Params {
 /// One 10 ms step of `p` from `speed_mps` under `inputs`: the state after it and what it did.
 fn one_step(p: &Params, speed_mps: f64, inputs: Inputs) -> (State, model::Outputs) {
     let mut state = State::new(p);
+    let mut caches = Caches::default();
     state.speed_mps = speed_mps;
-    let out = model::step(p, &mut state, &inputs, 0.01);
+    let out = model::step(p, &mut state, &mut caches, &inputs, 0.01);
     (state, out)
 }
 
@@ -36,10 +37,12 @@ fn steady_cruise_battery_power_is_road_load_over_drivetrain_efficiency() {
         let accelerator =
             road_load_n / transmission::tractive_force_n(&p.vehicle, p.motor.max_torque_nm);
         let mut state = State::new(&p);
+        let mut caches = Caches::default();
         state.speed_mps = v;
         let out = model::step(
             &p,
             &mut state,
+            &mut caches,
             &Inputs {
                 accelerator,
                 brake: 0.0,
@@ -87,10 +90,11 @@ fn coast_down_matches_the_integrated_aero_and_rolling_ode() {
     let p = safari();
     let v0 = 80.0 / 3.6;
     let mut state = State::new(&p);
+    let mut caches = Caches::default();
     state.speed_mps = v0;
     let dt = 0.01;
     for _ in 0..6000 {
-        model::step(&p, &mut state, &Inputs::default(), dt);
+        model::step(&p, &mut state, &mut caches, &Inputs::default(), dt);
     }
     let (v_ref, x_ref) = coast_down_reference(&p, v0, 60.0);
     assert!(
@@ -203,8 +207,9 @@ fn standing_vehicle_does_not_creep_with_brake_or_no_command() {
             },
         ] {
             let mut state = State::new(&p);
+            let mut caches = Caches::default();
             for _ in 0..1000 {
-                let out = model::step(&p, &mut state, &inputs, 0.01);
+                let out = model::step(&p, &mut state, &mut caches, &inputs, 0.01);
                 assert_eq!(out.speed_mps, 0.0, "{name}: {inputs:?}");
             }
             assert_eq!(state.distance_m, 0.0, "{name}: {inputs:?}");
@@ -216,11 +221,13 @@ fn standing_vehicle_does_not_creep_with_brake_or_no_command() {
 fn braking_to_rest_stops_exactly_at_zero_within_a_step() {
     let p = safari();
     let mut state = State::new(&p);
+    let mut caches = Caches::default();
     state.speed_mps = 10.0;
     for _ in 0..500 {
         let out = model::step(
             &p,
             &mut state,
+            &mut caches,
             &Inputs {
                 brake: 0.5,
                 ..Inputs::default()
@@ -244,9 +251,11 @@ fn vehicle_starts_only_when_traction_beats_rolling_resistance() {
     let full_n = transmission::tractive_force_n(&p.vehicle, p.motor.max_torque_nm);
     let threshold = rolling_n / full_n;
     let mut state = State::new(&p);
+    let mut caches = Caches::default();
     model::step(
         &p,
         &mut state,
+        &mut caches,
         &Inputs {
             accelerator: 0.9 * threshold,
             ..Inputs::default()
@@ -257,6 +266,7 @@ fn vehicle_starts_only_when_traction_beats_rolling_resistance() {
     model::step(
         &p,
         &mut state,
+        &mut caches,
         &Inputs {
             accelerator: 1.1 * threshold,
             ..Inputs::default()
@@ -530,10 +540,12 @@ fn grade_costs_m_g_sin_theta_v_over_eta() {
             + p.vehicle.grade_force_n(p.road.grade_deg.to_radians());
         let a = road_n / transmission::tractive_force_n(&p.vehicle, p.motor.max_torque_nm);
         let mut s = State::new(p);
+        let mut s_caches = Caches::default();
         s.speed_mps = v;
         model::step(
             p,
             &mut s,
+            &mut s_caches,
             &Inputs {
                 accelerator: a,
                 ..Inputs::default()
@@ -557,6 +569,7 @@ fn grade_costs_m_g_sin_theta_v_over_eta() {
 fn regen_power_limit_holds_when_speeding_up_downhill_while_braking() {
     let p = with(&["road.grade_deg=-12.0"]);
     let mut state = State::new(&p);
+    let mut caches = Caches::default();
     state.speed_mps = 12.0;
     let dt = 0.02;
     for _ in 0..200 {
@@ -564,6 +577,7 @@ fn regen_power_limit_holds_when_speeding_up_downhill_while_braking() {
         let out = model::step(
             &p,
             &mut state,
+            &mut caches,
             &Inputs {
                 brake: 0.12,
                 ..Inputs::default()
@@ -594,6 +608,7 @@ fn step_and_step_prepared_are_bit_identical() {
         let dt = 0.01;
         let prepared = model::Prepared::new(&p, dt);
         let (mut a, mut b) = (State::new(&p), State::new(&p));
+        let (mut a_caches, mut b_caches) = (Caches::default(), Caches::default());
         for k in 0..6000u32 {
             let phase = (k / 500) % 4;
             let inputs = Inputs {
@@ -601,17 +616,12 @@ fn step_and_step_prepared_are_bit_identical() {
                 brake: if phase == 3 { 0.4 } else { 0.0 },
                 grade_rad: if phase == 1 { 0.03 } else { 0.0 },
             };
-            let out_a = model::step(&p, &mut a, &inputs, dt);
-            let out_b = model::step_prepared(&p, &prepared, &mut b, &inputs);
+            let out_a = model::step(&p, &mut a, &mut a_caches, &inputs, dt);
+            let out_b = model::step_prepared(&p, &prepared, &mut b, &mut b_caches, &inputs);
             assert_eq!(format!("{out_a:?}"), format!("{out_b:?}"), "step {k}");
-            // (`step` also fills the state's gain cache, which `step_prepared` does not use.)
-            let physical = |s: &State| {
-                format!(
-                    "{:?}",
-                    (s.speed_mps, s.distance_m, s.battery, s.ledger, s.ecm)
-                )
-            };
-            assert_eq!(physical(&a), physical(&b), "step {k}");
+            // The physical states, bit for bit (`step` also fills a gain cache that
+            // `step_prepared` does not use: the caches may differ).
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "step {k}");
         }
         assert!(a.distance_m > 100.0 && a.ledger.regen_recovered_j > 0.0);
     }
