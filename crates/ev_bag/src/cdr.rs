@@ -11,9 +11,7 @@ use byteorder::LittleEndian;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use ev_msgs::{
-    BatteryState, Clock, DriverCommand, Float64, Header, Odometry, Time, VehicleState,
-};
+use ev_msgs::{BatteryState, Clock, DriverCommand, Float64, Header, Odometry, Time, VehicleState};
 
 /// CDR_LE encapsulation, options 0.
 pub const ENCAPSULATION: [u8; 4] = [0x00, 0x01, 0x00, 0x00];

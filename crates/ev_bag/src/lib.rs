@@ -2,6 +2,7 @@
 //! `ros2 bag` and Foxglove read — written and read natively. It knows the messages it stores
 //! (`ev_msgs`), not the nodes that publish them. One module per concept:
 //!
+//! - [`error`]: what can go wrong, as data ([`BagError`]).
 //! - [`schema`]: `ros2msg` schemas with every dependent definition (texts embedded).
 //! - [`cdr`]: payloads with the 4-byte CDR encapsulation header.
 //! - [`metadata`]: `metadata.yaml` version 8 and the QoS text.
@@ -13,6 +14,7 @@
 //!   the crates above this one).
 
 pub mod cdr;
+pub mod error;
 pub mod mcap_file;
 pub mod metadata;
 pub mod output;
@@ -21,5 +23,6 @@ pub mod recover;
 pub mod schema;
 pub mod writer;
 
+pub use error::{BagError, VisitError};
 pub use reader::Bag;
 pub use writer::{BagWriter, TopicId, WriterOptions};

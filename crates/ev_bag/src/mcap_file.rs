@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-use anyhow::{anyhow, Context as _};
+use crate::error::BagError;
 
 pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
@@ -275,16 +275,17 @@ impl McapFile {
         library: &str,
         chunk_bytes: u64,
         zstd_level: i32,
-    ) -> anyhow::Result<Self> {
-        let file =
-            File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
+    ) -> Result<Self, BagError> {
+        let file = File::create(path).map_err(BagError::io(path, "cannot create"))?;
         let mut head = MAGIC.to_vec();
         let start = head.open_record(op::HEADER);
         head.string("ros2");
         head.string(library);
         head.close_record(start);
-        let zstd = zstd::bulk::Compressor::new(zstd_level)
-            .with_context(|| format!("zstd level {zstd_level}"))?;
+        let zstd = zstd::bulk::Compressor::new(zstd_level).map_err(|source| BagError::Zstd {
+            level: zstd_level,
+            source,
+        })?;
         let mut sink = Sink {
             file: BufWriter::with_capacity(1 << 20, file),
             position: 0,
@@ -295,14 +296,14 @@ impl McapFile {
             chunk_indexes: Vec::new(),
         };
         sink.put(&head)
-            .with_context(|| format!("{}: cannot write", path.display()))?;
+            .map_err(BagError::io(path, "cannot write"))?;
         // Two chunks in flight at most: the caller fills the third while the worker compresses.
         let (jobs, inbox) = mpsc::sync_channel(2);
         let (recycle, spare) = mpsc::channel();
         let worker = std::thread::Builder::new()
             .name("bag-writer".into())
             .spawn(move || worker(sink, inbox, recycle))
-            .context("cannot start the bag writing thread")?;
+            .map_err(BagError::Thread)?;
         Ok(Self {
             path: path.to_path_buf(),
             chunk_bytes: chunk_bytes.max(1) as usize,
@@ -385,7 +386,7 @@ impl McapFile {
         channel: u16,
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         let sequence = self.channel_counts[channel as usize] as u32;
         let c = &mut self.chunk;
         let offset = c.records.len();
@@ -419,24 +420,30 @@ impl McapFile {
     }
 
     /// The worker's error, once it has stopped.
-    fn failure(&mut self) -> anyhow::Error {
+    fn failure(&mut self) -> BagError {
         self.jobs = None;
-        let reason = match self.worker.take().map(JoinHandle::join) {
-            Some(Ok(Err(e))) => anyhow!(e),
-            Some(Err(_)) => anyhow!("the writing thread panicked"),
-            Some(Ok(Ok(()))) | None => anyhow!("the file is already finished"),
-        };
-        reason.context(format!("{}: writing failed", self.path.display()))
+        let path = self.path.clone();
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(Err(source))) => BagError::WriteFailed { path, source },
+            Some(Err(_)) => BagError::WriterGone {
+                path,
+                reason: "the writing thread panicked",
+            },
+            Some(Ok(Ok(()))) | None => BagError::WriterGone {
+                path,
+                reason: "the file is already finished",
+            },
+        }
     }
 
-    fn send(&mut self, job: Job) -> anyhow::Result<()> {
+    fn send(&mut self, job: Job) -> Result<(), BagError> {
         match self.jobs.as_ref().map(|jobs| jobs.send(job)) {
             Some(Ok(())) => Ok(()),
             _ => Err(self.failure()),
         }
     }
 
-    fn send_chunk(&mut self) -> anyhow::Result<()> {
+    fn send_chunk(&mut self) -> Result<(), BagError> {
         if self.chunk.records.is_empty() {
             return Ok(());
         }
@@ -449,7 +456,7 @@ impl McapFile {
 
     /// Close the open chunk and wait until everything is handed to the OS: a killed process
     /// loses only what comes after.
-    pub fn flush(&mut self) -> anyhow::Result<()> {
+    pub fn flush(&mut self) -> Result<(), BagError> {
         self.send_chunk()?;
         let (done, wait) = mpsc::sync_channel(1);
         self.send(Job::Sync(done))?;
@@ -457,7 +464,7 @@ impl McapFile {
     }
 
     /// Write the last chunk, the summary and the footer; sync the file.
-    pub fn finish(mut self) -> anyhow::Result<()> {
+    pub fn finish(mut self) -> Result<(), BagError> {
         self.send_chunk()?;
         let mut statistics = Vec::new();
         let s = &mut statistics;
@@ -486,13 +493,13 @@ impl McapFile {
         self.jobs = None;
         match self.worker.take().map(JoinHandle::join) {
             Some(Ok(Ok(()))) => Ok(()),
-            Some(Ok(Err(e))) => {
-                Err(anyhow!(e).context(format!("{}: writing failed", self.path.display())))
-            }
-            _ => Err(anyhow!(
-                "{}: the writing thread panicked",
-                self.path.display()
-            )),
+            Some(Ok(Err(source))) => Err(BagError::WriteFailed {
+                path: self.path.clone(),
+                source,
+            }),
+            _ => Err(BagError::Panicked {
+                path: self.path.clone(),
+            }),
         }
     }
 }

@@ -10,6 +10,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{BagError, MetadataError};
+
 pub const FILE_NAME: &str = "metadata.yaml";
 pub const VERSION: u32 = 8;
 
@@ -204,11 +206,14 @@ impl BagInfo {
         crate::output::write_file(&dir.join(FILE_NAME), self.to_yaml().as_bytes())
     }
 
-    pub fn read(dir: &Path) -> anyhow::Result<Self> {
+    pub fn read(dir: &Path) -> Result<Self, BagError> {
         let path = dir.join(FILE_NAME);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        Self::from_yaml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        let refused = |source: MetadataError| BagError::Metadata {
+            path: path.clone(),
+            source,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| refused(e.into()))?;
+        Self::from_yaml(&text).map_err(|e| refused(e.into()))
     }
 }
 

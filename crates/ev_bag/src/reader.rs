@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::Context as _;
+use crate::error::{BagError, VisitError};
 use serde::de::DeserializeOwned;
 
 use crate::cdr;
@@ -22,8 +22,12 @@ pub struct StoredMessage<'a> {
 }
 
 impl StoredMessage<'_> {
-    pub fn decode<M: DeserializeOwned>(&self) -> anyhow::Result<M> {
-        cdr::decode(self.payload).with_context(|| format!("{} ({})", self.topic, self.type_name))
+    pub fn decode<M: DeserializeOwned>(&self) -> Result<M, BagError> {
+        cdr::decode(self.payload).map_err(|source| BagError::Decode {
+            topic: self.topic.to_string(),
+            type_name: self.type_name.to_string(),
+            source,
+        })
     }
 }
 
@@ -31,13 +35,11 @@ impl StoredMessage<'_> {
 /// magic), as rosbags and ros2 bag require.
 pub fn visit_file(
     path: &Path,
-    visit: &mut dyn FnMut(StoredMessage) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    for message in
-        mcap::MessageStream::new(&bytes).with_context(|| format!("{}", path.display()))?
-    {
-        let message = message.with_context(|| format!("{}", path.display()))?;
+    visit: &mut dyn FnMut(StoredMessage) -> Result<(), VisitError>,
+) -> Result<(), BagError> {
+    let bytes = std::fs::read(path).map_err(BagError::io(path, "cannot read"))?;
+    for message in mcap::MessageStream::new(&bytes).map_err(BagError::mcap(path))? {
+        let message = message.map_err(BagError::mcap(path))?;
         let type_name = message
             .channel
             .schema
@@ -49,7 +51,8 @@ pub fn visit_file(
             type_name,
             log_time_ns: message.log_time,
             payload: &message.data,
-        })?;
+        })
+        .map_err(BagError::Visitor)?;
     }
     Ok(())
 }
@@ -61,14 +64,13 @@ pub struct Bag {
 }
 
 impl Bag {
-    pub fn open(dir: &Path) -> anyhow::Result<Self> {
+    pub fn open(dir: &Path) -> Result<Self, BagError> {
         let info = BagInfo::read(dir)?;
         if info.storage_identifier != "mcap" {
-            anyhow::bail!(
-                "{}: storage `{}` is not supported (only mcap)",
-                dir.display(),
-                info.storage_identifier
-            );
+            return Err(BagError::Storage {
+                dir: dir.to_path_buf(),
+                storage: info.storage_identifier,
+            });
         }
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -79,8 +81,8 @@ impl Bag {
     /// Every message of every listed file, in file order.
     pub fn visit(
         &self,
-        visit: &mut dyn FnMut(StoredMessage) -> anyhow::Result<()>,
-    ) -> anyhow::Result<()> {
+        visit: &mut dyn FnMut(StoredMessage) -> Result<(), VisitError>,
+    ) -> Result<(), BagError> {
         for file in &self.info.relative_file_paths {
             // rosbag2 lists paths relative to the bag; older bags include the directory name.
             let name = Path::new(file).file_name().unwrap_or_default();

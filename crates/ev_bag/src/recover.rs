@@ -11,7 +11,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
+use crate::error::BagError;
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::{MessageHeader, Record};
 
@@ -27,9 +27,9 @@ pub struct FileOutcome {
 }
 
 /// The MCAP files of a bag directory in split order (`<stem>_<n>.mcap` by n).
-fn mcap_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+fn mcap_files(dir: &Path) -> Result<Vec<PathBuf>, BagError> {
     let mut files: Vec<(u64, String, PathBuf)> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot read", dir.display()))?
+        .map_err(BagError::io(dir, "cannot read"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
         .map(|p| {
@@ -55,9 +55,9 @@ fn is_complete(bytes: &[u8]) -> bool {
 }
 
 /// Rewrite the readable part of a damaged file at `path`; returns the messages kept.
-fn salvage(path: &Path, bytes: &[u8]) -> anyhow::Result<u64> {
+fn salvage(path: &Path, bytes: &[u8]) -> Result<u64, BagError> {
     let temp = path.with_extension("mcap.recovering");
-    let out = File::create(&temp).with_context(|| format!("{}: cannot create", temp.display()))?;
+    let out = File::create(&temp).map_err(BagError::io(&temp, "cannot create"))?;
     // Recovery is rare and small: the `mcap` crate's writer, zstd level 1, profile `ros2`.
     let mut writer = mcap::WriteOptions::new()
         .profile("ros2")
@@ -113,7 +113,7 @@ fn salvage(path: &Path, bytes: &[u8]) -> anyhow::Result<u64> {
 }
 
 /// Topics, per-file counts and times of complete files, for metadata.yaml.
-fn index(files: &[PathBuf]) -> anyhow::Result<(Vec<TopicEntry>, Vec<FileSummary>)> {
+fn index(files: &[PathBuf]) -> Result<(Vec<TopicEntry>, Vec<FileSummary>), BagError> {
     let mut topics: Vec<TopicEntry> = Vec::new();
     let mut summaries = Vec::new();
     for path in files {
@@ -128,7 +128,7 @@ fn index(files: &[PathBuf]) -> anyhow::Result<(Vec<TopicEntry>, Vec<FileSummary>
             ..FileSummary::default()
         };
         for message in mcap::MessageStream::new(&bytes)? {
-            let message = message.with_context(|| format!("{}", path.display()))?;
+            let message = message.map_err(BagError::mcap(path))?;
             let c = &message.channel;
             let type_name = c
                 .schema
@@ -167,15 +167,16 @@ fn index(files: &[PathBuf]) -> anyhow::Result<(Vec<TopicEntry>, Vec<FileSummary>
 
 /// Recover the bag in `dir`: salvage damaged files, then rewrite metadata.yaml to list every
 /// file with its real counts.
-pub fn recover(dir: &Path) -> anyhow::Result<(Vec<FileOutcome>, BagInfo)> {
+pub fn recover(dir: &Path) -> Result<(Vec<FileOutcome>, BagInfo), BagError> {
     let files = mcap_files(dir)?;
     if files.is_empty() {
-        anyhow::bail!("{}: no .mcap files", dir.display());
+        return Err(BagError::NoFiles {
+            dir: dir.to_path_buf(),
+        });
     }
     let mut outcomes = Vec::new();
     for path in &files {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let bytes = std::fs::read(path).map_err(BagError::io(path, "cannot read"))?;
         let name = path
             .file_name()
             .unwrap_or_default()
@@ -184,10 +185,10 @@ pub fn recover(dir: &Path) -> anyhow::Result<(Vec<FileOutcome>, BagInfo)> {
         let salvaged_messages = if is_complete(&bytes) {
             None
         } else {
-            Some(
-                salvage(path, &bytes)
-                    .with_context(|| format!("{}: cannot recover", path.display()))?,
-            )
+            Some(salvage(path, &bytes).map_err(|e| BagError::Recover {
+                path: path.clone(),
+                source: Box::new(e),
+            })?)
         };
         outcomes.push(FileOutcome {
             name,
@@ -197,6 +198,6 @@ pub fn recover(dir: &Path) -> anyhow::Result<(Vec<FileOutcome>, BagInfo)> {
     let (topics, summaries) = index(&files)?;
     let info = BagInfo::new(&topics, &summaries);
     info.write(dir)
-        .with_context(|| format!("{}: cannot write metadata.yaml", dir.display()))?;
+        .map_err(BagError::io(dir, "cannot write metadata.yaml"))?;
     Ok((outcomes, info))
 }

@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context as _};
+use crate::error::BagError;
 
 use crate::cdr::{self, CdrEncode};
 use crate::mcap_file::McapFile;
@@ -95,22 +95,20 @@ pub fn file_name(stem: &str, index: usize) -> String {
 impl BagWriter {
     /// Create the bag directory `dir`; refuses a directory that exists and is not empty (as
     /// `ros2 bag record -o` does), so a bag is never mixed into another.
-    pub fn create(dir: &Path, options: WriterOptions) -> anyhow::Result<Self> {
+    pub fn create(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
         if dir.exists()
             && std::fs::read_dir(dir)
-                .with_context(|| format!("{}: cannot read", dir.display()))?
+                .map_err(BagError::io(dir, "cannot read"))?
                 .next()
                 .is_some()
         {
-            bail!(
-                "{}: exists and is not empty; a bag needs a new directory",
-                dir.display()
-            );
+            return Err(BagError::NotEmpty {
+                dir: dir.to_path_buf(),
+            });
         }
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(BagError::io(dir, "cannot create"))?;
         if options.split_ns == Some(0) {
-            bail!("the split period must be positive");
+            return Err(BagError::ZeroSplit);
         }
         let mut writer = Self {
             dir: dir.to_path_buf(),
@@ -134,13 +132,14 @@ impl BagWriter {
     }
 
     /// Register a topic of type `type_name` (`pkg/msg/Type`) offered with the default QoS.
-    pub fn add_topic_named(&mut self, name: &str, type_name: &str) -> anyhow::Result<TopicId> {
+    pub fn add_topic_named(&mut self, name: &str, type_name: &str) -> Result<TopicId, BagError> {
         if let Some(i) = self.topics.iter().position(|t| t.entry.name == name) {
             if self.topics[i].entry.type_name != type_name {
-                bail!(
-                    "topic {name} is already in the bag as {}, not {type_name}",
-                    self.topics[i].entry.type_name
-                );
+                return Err(BagError::TopicType {
+                    name: name.to_string(),
+                    existing: self.topics[i].entry.type_name.clone(),
+                    requested: type_name.to_string(),
+                });
             }
             return Ok(TopicId(i));
         }
@@ -160,8 +159,8 @@ impl BagWriter {
         Ok(TopicId(self.topics.len() - 1))
     }
 
-    pub fn add_topic<M: RosType>(&mut self, name: &str) -> anyhow::Result<TopicId> {
-        self.add_topic_named(name, &format!("{}/msg/{}", M::PACKAGE, M::NAME))
+    pub fn add_topic<M: RosType>(&mut self, name: &str) -> Result<TopicId, BagError> {
+        self.add_topic_named(name, &M::full_type())
     }
 
     /// Messages written so far, all files.
@@ -182,7 +181,7 @@ impl BagWriter {
         topic: TopicId,
         time_ns: u64,
         message: &M,
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         self.write_with(topic, time_ns, |buf| cdr::encode_payload(buf, message))
     }
 
@@ -192,7 +191,7 @@ impl BagWriter {
         topic: TopicId,
         time_ns: u64,
         payload: &[u8],
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         self.write_with(topic, time_ns, |buf| buf.extend_from_slice(payload))
     }
 
@@ -201,9 +200,11 @@ impl BagWriter {
         topic: TopicId,
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         if self.done || self.failed {
-            bail!("{}: the bag is already finished", self.dir.display());
+            return Err(BagError::Finished {
+                dir: self.dir.clone(),
+            });
         }
         let result = self.write_unchecked(topic, time_ns, encode);
         result.map_err(|e| self.fail(e))
@@ -211,17 +212,15 @@ impl BagWriter {
 
     /// After a failed write (typically a full disk) the bag stops: metadata.yaml keeps listing
     /// the finished files, and the error says so.
-    fn fail(&mut self, e: anyhow::Error) -> anyhow::Error {
+    fn fail(&mut self, e: BagError) -> BagError {
         self.failed = true;
         let listed = &self.finished[..self.listed];
-        let messages: u64 = listed.iter().map(FileSummary::message_count).sum();
-        e.context(format!(
-            "bag {}: stopped; metadata.yaml lists its {} finished file(s) with {messages} messages \
-             (`ev_plant bag recover {}` salvages what the unfinished file holds)",
-            self.dir.display(),
-            listed.len(),
-            self.dir.display()
-        ))
+        BagError::Stopped {
+            dir: self.dir.clone(),
+            files: listed.len(),
+            messages: listed.iter().map(FileSummary::message_count).sum(),
+            source: Box::new(e),
+        }
     }
 
     fn write_unchecked(
@@ -229,7 +228,7 @@ impl BagWriter {
         topic: TopicId,
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         let due_split = match (&self.current, self.options.split_ns) {
             (Some(file), Some(split)) if file.summary.message_count() > 0 => {
                 time_ns.saturating_sub(file.summary.start_ns) >= split
@@ -275,7 +274,7 @@ impl BagWriter {
         Ok(())
     }
 
-    fn open_file(&mut self) -> anyhow::Result<()> {
+    fn open_file(&mut self) -> Result<(), BagError> {
         let name = file_name(&self.stem, self.finished.len());
         let writer = McapFile::create(
             &self.dir.join(&name),
@@ -295,7 +294,7 @@ impl BagWriter {
         Ok(())
     }
 
-    fn finish_file(&mut self) -> anyhow::Result<()> {
+    fn finish_file(&mut self) -> Result<(), BagError> {
         if let Some(file) = self.current.take() {
             file.writer.finish()?;
             self.finished.push(file.summary);
@@ -304,23 +303,22 @@ impl BagWriter {
     }
 
     /// Rewrite metadata.yaml (atomically) listing the finished files.
-    fn write_metadata(&mut self) -> anyhow::Result<()> {
+    fn write_metadata(&mut self) -> Result<(), BagError> {
         let entries: Vec<TopicEntry> = self.topics.iter().map(|t| t.entry.clone()).collect();
         BagInfo::new(&entries, &self.finished)
             .write(&self.dir)
-            .with_context(|| format!("{}: cannot write metadata.yaml", self.dir.display()))?;
+            .map_err(BagError::io(&self.dir, "cannot write metadata.yaml"))?;
         self.listed = self.finished.len();
         Ok(())
     }
 
     /// Close the current chunk and push it to the file: what a crash can lose from now on is
     /// only what is written after this call.
-    pub fn flush(&mut self) -> anyhow::Result<()> {
+    pub fn flush(&mut self) -> Result<(), BagError> {
         if self.failed {
-            bail!(
-                "{}: the bag stopped after a failed write",
-                self.dir.display()
-            );
+            return Err(BagError::Failed {
+                dir: self.dir.clone(),
+            });
         }
         if let Some(file) = &mut self.current {
             if let Err(e) = file.writer.flush() {
@@ -331,16 +329,15 @@ impl BagWriter {
     }
 
     /// Finish the last file and write the complete metadata.yaml.
-    pub fn finish(mut self) -> anyhow::Result<BagInfo> {
+    pub fn finish(mut self) -> Result<BagInfo, BagError> {
         self.finish_inner()
     }
 
-    fn finish_inner(&mut self) -> anyhow::Result<BagInfo> {
+    fn finish_inner(&mut self) -> Result<BagInfo, BagError> {
         if self.failed {
-            bail!(
-                "{}: the bag stopped after a failed write",
-                self.dir.display()
-            );
+            return Err(BagError::Failed {
+                dir: self.dir.clone(),
+            });
         }
         self.done = true;
         if let Err(e) = self.finish_file() {
