@@ -1,4 +1,4 @@
-"""What writing a bag costs `ev_plant simulate` (issue 4: at most 2x at 100 Hz), and the floors
+"""What writing a bag costs `ev_plant simulate` (at most 2x at 100 Hz), and the floors
 under that cost on this machine.
 
 Runs, interleaved round by round so that load from other processes hits all alike:

@@ -1,4 +1,4 @@
-"""The baseline a user would write instead: the same model (DESIGN.md §2, as crates/ev_model/src/model/ and
+"""The baseline a user would write instead: the same model (docs/model.md, as crates/ev_model/src/model/ and
 crates/ev_model/src/sim.rs implement it) as a straightforward Python forward loop, one step per iteration.
 
 Plain Python floats (per-element NumPy calls on scalars are slower than `math`; a fair baseline

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Usage: benches/run.sh [--quick]
 #
-# The benchmarks of issue 7 in one go: builds what it needs, measures ev_plant against its peers
+# The benchmarks of BENCHMARKS.md in one go: builds what it needs, measures ev_plant against its peers
 # in the same run, prints one table and writes BENCHMARKS.md at the repository root.
 #   offline  `ev_plant simulate` on WLTC 3b at dt = 10 ms and 1 ms (wall_time_s of --json, i.e.
 #            the run without process start-up) vs FASTSim 3.1.0 at its 1 s step and vs a plain

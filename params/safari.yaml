@@ -2,7 +2,7 @@
 # parameters to every node that reads this file (vehicle_plant, driver_model, ev_plant simulate).
 #
 # Sources: "paper" = the study's Table 1 (vehicle), Table 2 (cell model) and §2.5 (pack, range)
-# as restated in DESIGN.md; "inferred" = derived from a figure DESIGN.md states; "assumed" = not
+# (docs/model.md, "Parameters"); "inferred" = derived from a figure the model must reproduce; "assumed" = not
 # published, a typical value for this vehicle class chosen here. Units are in every key name.
 /**:
   ros__parameters:

@@ -9,7 +9,7 @@ creeping at 5-10 km/h, and braking at 0.5-1.0 m/s^2. Fixed seed: the file is rep
 import math
 import random
 
-SEED = 6  # issue 6
+SEED = 6  # the seed the committed cycle was made with
 DURATION_S = 1800
 MAX_KMH = 40.0
 

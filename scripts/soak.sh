@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The long soaks of issue 8 (not part of scripts/test.sh; test_soak.py keeps a short version of
+# The long soaks of RELIABILITY.md (not part of scripts/test.sh; test_soak.py keeps a short version of
 # each in the default suite). Inside a loopback-only network namespace (scripts/in_netns.sh):
 #
 #   lockstep   vehicle_plant (lockstep:=true) + driver_model on a looping cycle for LAPS laps

@@ -49,9 +49,21 @@ fi
 stage "cargo build --release --features security (binaries the ROS tests start)"
 cargo build --release --bins --features security
 
-stage "cargo test --release --features security (model, CLI, ROS unit tests)"
+stage "cargo fmt --check; cargo clippy --workspace --all-targets -- -D warnings"
+# The lints gate the suite's result, not its start: every test still runs after a lint failure.
+if command -v rustup >/dev/null; then
+    rustup component add rustfmt clippy > target/rustup-components.log 2>&1 || true
+fi
 set +e
-cargo test --release --features security --no-fail-fast 2>&1 | tee target/rust-tests.log
+cargo fmt --all --check
+fmt_rc=$?
+cargo clippy --release --workspace --all-targets --features ev_plant/security -- -D warnings
+clippy_rc=$?
+set -e
+
+stage "cargo test --release --workspace --features security (model, bag, CLI, ROS unit tests)"
+set +e
+cargo test --release --workspace --features ev_plant/security --no-fail-fast 2>&1 | tee target/rust-tests.log
 rust_rc=${PIPESTATUS[0]}
 set -e
 
@@ -71,7 +83,8 @@ py_passed=$(count target/python-tests.log passed '^\[test_python\] pytest exit')
 py_failed=$(count target/python-tests.log failed '^\[test_python\] pytest exit')
 echo
 echo "[test] rust: $rust_passed passed, $rust_failed failed (exit $rust_rc); python: $py_passed passed, $py_failed failed (exit $py_rc)"
+echo "[test] cargo fmt --check: exit $fmt_rc; cargo clippy -D warnings: exit $clippy_rc"
 echo "total: $((rust_passed + py_passed)) passed, $((rust_failed + py_failed)) failed"
-if [[ $rust_rc -ne 0 || $py_rc -ne 0 ]]; then
+if [[ $fmt_rc -ne 0 || $clippy_rc -ne 0 || $rust_rc -ne 0 || $py_rc -ne 0 ]]; then
     exit 1
 fi

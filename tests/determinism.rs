@@ -1,4 +1,4 @@
-//! Determinism (issue 8): the same parameters and inputs give bit-identical outputs across runs —
+//! Determinism: the same parameters and inputs give bit-identical outputs across runs —
 //! two `ev_plant simulate` processes write the same per-step CSV and JSON summary byte for byte
 //! (the wall time aside), with and without the options beyond the paper and over repeated laps
 //! — and a sweep writes the same files with 1, 2 and 4 worker threads. The offline runner

@@ -1,4 +1,4 @@
-//! Golden runs: with every option of issue 9 off, the simulator's outputs stay bit-identical to
+//! Golden runs: with every option beyond the paper off, the simulator's outputs stay bit-identical to
 //! the runs recorded before those options existed (the CSV of every step, hashed, and the JSON
 //! summary minus its wall time).
 //!

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use anyhow::{bail, Context as _};
 
-use ev_bag::Bag;
 use crate::cycle::Cycle;
+use ev_bag::Bag;
 use ev_msgs::{Float64, RosType, VehicleState};
 
 fn type_of<M: RosType>() -> String {

@@ -20,7 +20,6 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use ev_plant::bag::cdr;
-use ev_plant::ros::plant_bag as plant_topics;
 use ev_plant::bag::{BagWriter, TopicId, WriterOptions};
 use ev_plant::ros::args::{resolve_topic, RosArgs, RosEnv};
 use ev_plant::ros::clock::system_now_ns;
@@ -29,6 +28,7 @@ use ev_plant::ros::msgs::{
     BatteryState, Clock, DriverCommand, Float64, Odometry, RosType, VehicleState,
 };
 use ev_plant::ros::node::{qos, shutdown_signal};
+use ev_plant::ros::plant_bag as plant_topics;
 use ev_plant::ros::plant_topics::GraphTopic;
 
 #[derive(Args)]

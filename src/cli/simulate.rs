@@ -8,7 +8,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use ev_plant::ros::plant_bag::{default_frames, PlantTopics};
 use ev_plant::bag::{BagWriter, WriterOptions};
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
@@ -16,6 +15,7 @@ use ev_plant::model::performance::{PerformanceSummary, DEFAULT_DRIVEN_AXLE_SHARE
 use ev_plant::model::{Params, State};
 use ev_plant::output::{write_file, AtomicFile};
 use ev_plant::ros::node::shutdown_signal;
+use ev_plant::ros::plant_bag::{default_frames, PlantTopics};
 use ev_plant::ros::report::{self, StepContext};
 use ev_plant::route::Route;
 use ev_plant::sim::{self, Record, RunOptions, Summary};
@@ -62,7 +62,7 @@ pub struct SimulateArgs {
     pub topic: String,
     #[command(flatten)]
     pub bag: Box<BagOutputArgs>,
-    /// Options beyond the paper (issue 9), boxed to keep the command enum small.
+    /// Options beyond the paper (README "Beyond the paper"), boxed to keep the command enum small.
     #[command(flatten)]
     pub beyond: Box<BeyondArgs>,
     /// Print nothing but errors (no progress bars either).

@@ -1,4 +1,4 @@
-//! The ROS 2 layer (DESIGN.md §4): three nodes over the model core, on `ros2-client` (pure
+//! The ROS 2 layer (README "ROS 2 nodes"): three nodes over the model core, on `ros2-client` (pure
 //! Rust, RustDDS). One module per ROS concept; the executables in `src/bin/` only call
 //! [`node::main`] with a node's parameters and loop.
 //!

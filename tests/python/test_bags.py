@@ -1,4 +1,4 @@
-"""Bags (issue 4): what ev_plant writes, rosbags reads back — every message, every field — with
+"""Bags: what ev_plant writes, rosbags reads back — every message, every field — with
 no type registered by hand; the recorder survives SIGINT and SIGKILL; bags written by rosbags
 drive the plant; offline and live lockstep runs give identical states; the sample bags in bags/
 are what their README commands make."""
@@ -152,7 +152,7 @@ def test_simulate_refuses_bad_bag_rates_and_existing_dirs(bins, spawn, tmp_path)
         assert needle in child.stderr(), child.stderr()
 
 
-# --- offline bags under faults (issue 8): signals, SIGKILL, a full disk ----------------------------
+# --- offline bags under faults: signals, SIGKILL, a full disk ----------------------------
 
 STEP_NS = 10_000_000  # dt = 10 ms, bag at 100 Hz: one message per topic and step
 SPLIT_STEPS = 6000  # --bag-split-seconds 60

@@ -1,5 +1,5 @@
 """Battery limits end to end and graph faults, through the ROS interface with real rclpy
-processes (issue 8): an empty battery cuts traction, a full one moves braking to friction, power
+processes: an empty battery cuts traction, a full one moves braking to friction, power
 beyond the cells is limited — each on vehicle/state and once in the log; a command publisher
 killed with SIGKILL times out within one step (plant time, under sim time), a restarted one is
 picked up again; a 100× command flood does not delay the step loop; a subscriber that freezes and

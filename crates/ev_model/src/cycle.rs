@@ -3,10 +3,10 @@
 //!
 //! Between samples the reference speed is interpolated linearly; the grade is held.
 
-use std::fmt;
 use std::path::Path;
 
 use crate::route::{Route, RouteCursor};
+pub use crate::table::{data_lines, fields_of, grade_pct_to_rad, split_header, CycleError};
 
 /// A named part of a cycle (WLTC's Low/Medium/High/Extra-high, NEDC's ECE/EUDC, …).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,29 +25,9 @@ pub struct Cycle {
     /// Road grade per sample [rad], when the file gives one.
     pub grade_rad: Option<Vec<f64>>,
     pub phases: Vec<Phase>,
-    /// Grade by distance driven (issue 9), on top of the time-based grade.
+    /// Grade by distance driven (`route`), on top of the time-based grade.
     pub route: Option<Route>,
 }
-
-/// A cycle file that cannot be used: the file, the line (1-based, when one line is at fault)
-/// and why.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct CycleError {
-    pub source: String,
-    pub line: Option<usize>,
-    pub reason: String,
-}
-
-impl fmt::Display for CycleError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.line {
-            Some(line) => write!(f, "{}: line {}: {}", self.source, line, self.reason),
-            None => write!(f, "{}: {}", self.source, self.reason),
-        }
-    }
-}
-
-impl std::error::Error for CycleError {}
 
 struct BuiltIn {
     name: &'static str,
@@ -67,7 +47,7 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "wltc_class1",
         description: "WLTC class 1 (Low1, Medium1, Low1)",
-        csv: include_str!("../../../cycles/wltc_class1.csv"),
+        csv: include_str!("../cycles/wltc_class1.csv"),
         phases: &[
             ("Low", 0.0, 589.0),
             ("Medium", 589.0, 1022.0),
@@ -77,31 +57,31 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "wltc_class2",
         description: "WLTC class 2",
-        csv: include_str!("../../../cycles/wltc_class2.csv"),
+        csv: include_str!("../cycles/wltc_class2.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "wltc_class3a",
         description: "WLTC class 3a (v_max < 120 km/h variant)",
-        csv: include_str!("../../../cycles/wltc_class3a.csv"),
+        csv: include_str!("../cycles/wltc_class3a.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "wltc_class3b",
         description: "WLTC class 3b",
-        csv: include_str!("../../../cycles/wltc_class3b.csv"),
+        csv: include_str!("../cycles/wltc_class3b.csv"),
         phases: WLTC3_PHASES,
     },
     BuiltIn {
         name: "nedc",
         description: "NEDC (ECE-15 x4 + EUDC)",
-        csv: include_str!("../../../cycles/nedc.csv"),
+        csv: include_str!("../cycles/nedc.csv"),
         phases: &[("ECE-15 x4", 0.0, 780.0), ("EUDC", 780.0, 1180.0)],
     },
     BuiltIn {
         name: "udds",
         description: "EPA UDDS (FTP-72)",
-        csv: include_str!("../../../cycles/udds.csv"),
+        csv: include_str!("../cycles/udds.csv"),
         phases: &[
             ("Cold transient", 0.0, 505.0),
             ("Stabilized", 505.0, 1369.0),
@@ -110,65 +90,23 @@ const BUILT_IN: &[BuiltIn] = &[
     BuiltIn {
         name: "hwfet",
         description: "EPA HWFET",
-        csv: include_str!("../../../cycles/hwfet.csv"),
+        csv: include_str!("../cycles/hwfet.csv"),
         phases: &[],
     },
     BuiltIn {
         name: "us06",
         description: "EPA US06",
-        csv: include_str!("../../../cycles/us06.csv"),
+        csv: include_str!("../cycles/us06.csv"),
         phases: &[],
     },
     BuiltIn {
         name: "safari_park",
         description:
             "SYNTHETIC low-speed game drive, <= 40 km/h, 25 stops (scripts/make_park_cycle.py)",
-        csv: include_str!("../../../cycles/safari_park.csv"),
+        csv: include_str!("../cycles/safari_park.csv"),
         phases: &[],
     },
 ];
-
-/// The lines of a CSV that hold data or the header, 1-based, trimmed: `#` comments and blank
-/// lines skipped (cycles and routes share the format).
-pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
-}
-
-/// The header line (its number, text and columns) and the data lines after it.
-#[allow(clippy::type_complexity)]
-pub fn split_header(
-    text: &str,
-) -> Result<(usize, &str, Vec<&str>, impl Iterator<Item = (usize, &str)>), String> {
-    let mut lines = data_lines(text);
-    let (header_line, header) = lines.next().ok_or("empty file: no header")?;
-    let columns = header.split(',').map(str::trim).collect();
-    Ok((header_line, header, columns, lines))
-}
-
-/// A data line's fields, which must be as many as the header's columns.
-pub fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String> {
-    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-    if fields.len() == columns {
-        Ok(fields)
-    } else {
-        Err(format!(
-            "{} fields where the header has {columns}",
-            fields.len()
-        ))
-    }
-}
-
-/// A grade in percent as an angle [rad], refused beyond 45°.
-pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
-    if grade_pct.abs() > 100.0 {
-        Err(format!("grade {grade_pct} % is steeper than 45°"))
-    } else {
-        Ok((grade_pct / 100.0).atan())
-    }
-}
 
 /// The default cycle of `ev_plant simulate`.
 pub const DEFAULT_CYCLE: &str = "wltc_class3b";

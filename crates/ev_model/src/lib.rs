@@ -5,6 +5,7 @@
 //! - [`cycle`]: drive cycles, built in and from CSV text.
 //! - [`route`]: grade along the road, by distance driven.
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
+//! - [`table`]: the CSV format and error that cycles and routes share.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
 
 pub mod config;
@@ -12,3 +13,4 @@ pub mod cycle;
 pub mod model;
 pub mod route;
 pub mod sim;
+pub mod table;

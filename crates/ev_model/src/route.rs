@@ -1,4 +1,4 @@
-//! Routes: road grade as a function of the distance driven (issue 9), so a hilly route is driven
+//! Routes: road grade as a function of the distance driven, so a hilly route is driven
 //! where its hills are, whatever the speed. A CSV with `distance_m` and either `grade_pct` (the
 //! grade from that point to the next, held after the last) or `elevation_m` (the grade of each
 //! segment from its rise over its length; flat after the last point). Distance is along the road,
@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::cycle::{fields_of, grade_pct_to_rad, split_header, CycleError};
+use crate::table::{fields_of, grade_pct_to_rad, split_header, CycleError};
 
 /// A grade profile along the road.
 #[derive(Debug, Clone, PartialEq)]

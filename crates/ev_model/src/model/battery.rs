@@ -37,7 +37,7 @@ pub struct BatteryParams {
     pub soc_min: f64,
     /// At or above this SOC the plant cuts regen (the battery is "full").
     pub soc_max: f64,
-    /// Cell model: `generic` (the paper's, default) or `ecm` (issue 9).
+    /// Cell model: `generic` (the paper's, default) or `ecm` (docs/model.md, "Battery").
     #[serde(default)]
     pub model: BatteryModel,
     /// Equivalent-circuit parameters, used when `model: ecm`.

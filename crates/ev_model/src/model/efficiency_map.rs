@@ -1,5 +1,5 @@
 //! Motor + inverter as a 2-D table over (shaft speed, shaft torque): an efficiency map or a loss
-//! map in watts, bilinearly interpolated (issue 9). The paper assumes constants for want of a map;
+//! map in watts, bilinearly interpolated (docs/model.md, "Motor"). The paper assumes constants for want of a map;
 //! constants stay the default (`kind: none`).
 //!
 //! The table describes the whole drive between the battery terminals and the shaft, so with a map

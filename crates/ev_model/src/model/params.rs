@@ -138,7 +138,7 @@ fn check(key: &str, value: f64) -> Check<'_> {
 
 impl Params {
     /// The paper's safari vehicle, embedded from `params/safari.yaml`.
-    pub const SAFARI_YAML: &'static str = include_str!("../../../../params/safari.yaml");
+    pub const SAFARI_YAML: &'static str = include_str!("../../params/safari.yaml");
 
     /// Refuse physically impossible values, naming the first offending key.
     pub fn validate(&self) -> Result<(), ParamError> {
