@@ -4,5 +4,5 @@
 
 pub mod reference;
 
-pub use ev_bag::{cdr, mcap_file, metadata, reader, recover, schema, writer};
-pub use ev_bag::{Bag, BagWriter, TopicId, WriterOptions};
+pub use ev_bag::{cdr, error, mcap_file, metadata, reader, recover, schema, writer};
+pub use ev_bag::{Bag, BagError, BagWriter, TopicId, VisitError, WriterOptions};

@@ -9,7 +9,7 @@ use super::plant_topics::{GraphTopic, OUTPUTS};
 use super::report::{self, Frames, StepContext};
 use crate::model::{Outputs, Params, State};
 
-use crate::bag::{BagWriter, TopicId};
+use crate::bag::{BagError, BagWriter, TopicId};
 
 /// What the nodes subscribe to (recordable too).
 pub const PLANT_INPUTS: &[GraphTopic] = &[
@@ -56,7 +56,7 @@ pub struct PlantTopics {
 }
 
 impl PlantTopics {
-    pub fn add(writer: &mut BagWriter, namespace: &str, frames: Frames) -> anyhow::Result<Self> {
+    pub fn add(writer: &mut BagWriter, namespace: &str, frames: Frames) -> Result<Self, BagError> {
         let mut ids = Vec::with_capacity(OUTPUTS.len());
         for t in &OUTPUTS {
             ids.push(writer.add_topic_named(&expand_name(t.name, namespace), &t.full_type())?);
@@ -75,7 +75,7 @@ impl PlantTopics {
         state: &State,
         out: &Outputs,
         ctx: &StepContext,
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         let t = ctx.stamp_ns;
         let [clock, vstate, odom, speed, torque, motor_speed, voltage, current, soc, battery] =
             self.ids;
