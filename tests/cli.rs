@@ -220,7 +220,7 @@ fn impossible_values_are_refused() {
             &["vehicle.mass_kg", "must be > 0"],
         ),
         (
-            "      efficiency: 0.9",
+            "      efficiency: 0.97",
             "      efficiency: 1.2",
             &["motor.efficiency", "(0, 1]"],
         ),

@@ -148,10 +148,10 @@ fn a_vehicle_with_a_lower_gear_ratio_shows_in_motor_speed() {
     let c = compare_json(dir.path(), &log, &[]);
     let g = &c["gear_ratio"];
     assert!((num(&g["measured"]) - 3.0).abs() < 0.01, "{g}");
-    assert_eq!(num(&g["model"]), 3.5);
+    assert_eq!(num(&g["model"]), 4.88);
     let rpm = signal(&c, "motor_speed");
-    assert!((num(&rpm["gain"]) - 3.0 / 3.5).abs() < 0.01, "{rpm}");
-    // The same vehicle speed with less torque multiplication: the model (3.5:1) needs less
+    assert!((num(&rpm["gain"]) - 3.0 / 4.88).abs() < 0.01, "{rpm}");
+    // The same vehicle speed with less torque multiplication: the model (4.88:1) needs less
     // motor torque than the log shows.
     assert!(num(&signal(&c, "motor_torque")["mean_error"]) < 0.0);
 }

@@ -55,8 +55,9 @@ fn hand_acceleration(p: &Params, peak_power_w: f64, v_mps: f64) -> (f64, f64) {
 
 #[test]
 fn acceleration_matches_the_hand_calculation_within_one_percent() {
-    // At 3.5:1 the base speed is 46.8 km/h: 0–50 and 0–100 both cross into constant power.
-    for gear in ["3.5", "5"] {
+    // At Table 1's 4.88:1 the base speed is 46.8 km/h: 0–50 and 0–100 both cross into constant
+    // power; at the built vehicle's 3.5:1 it is 65.3 km/h, so 0–50 stays in the torque region.
+    for gear in ["4.88", "3.5"] {
         let p = simplified(&[&format!("vehicle.gear_ratio={gear}")]);
         let targets = [50.0 * MPS_PER_KMH, 100.0 * MPS_PER_KMH];
         let marks = performance::acceleration(&p, &targets, 0.001);
@@ -90,10 +91,11 @@ fn a_speed_above_the_top_speed_is_not_reachable() {
 
 #[test]
 fn top_speed_is_the_rpm_limit_without_aero() {
-    // No aero: 30 kW beats rolling resistance up to 185 m/s, so 6000 rpm binds.
-    let p = simplified(&["vehicle.gear_ratio=3.5"]);
+    // No aero: 30 kW beats rolling resistance up to 185 m/s, so 6000 rpm binds (49.1 m/s at
+    // Table 1's 4.88:1 and 0.381 m).
+    let p = simplified(&[]);
     let top = performance::top_speed(&p);
-    let hand_mps = 6000.0 * 2.0 * std::f64::consts::PI / 60.0 * p.vehicle.wheel_radius_m / 3.5;
+    let hand_mps = 6000.0 * 2.0 * std::f64::consts::PI / 60.0 * 0.381 / 4.88;
     assert!(
         rel(top.speed_mps, hand_mps) < 0.01,
         "{} vs {hand_mps}",
@@ -104,7 +106,7 @@ fn top_speed_is_the_rpm_limit_without_aero() {
 
 #[test]
 fn top_speed_is_the_power_limit_where_wheel_power_meets_rolling() {
-    // c0 = 0.1: F_rr = 1373 N, v = P·η_T/F_rr = 18.6 m/s, at 2274 rpm (below 6000).
+    // c0 = 0.1: F_rr = 1373 N, v = P·η_T/F_rr = 18.6 m/s, at 2271 rpm (below 6000).
     let p = simplified(&["vehicle.rolling_resistance_c0=0.1"]);
     let top = performance::top_speed(&p);
     let hand_mps = 30000.0 * 0.85 / (0.1 * 1400.0 * GRAVITY_MPS2);
@@ -121,7 +123,8 @@ fn gradeability_from_standstill_matches_the_force_balance() {
     // Torque binds: sinθ + c·cosθ = F/(M·g) ⇒ θ = asin(k/√(1+c²)) − atan(c).
     let p = simplified(&[]);
     let g = performance::gradeability(&p, 0.0, 0.5);
-    let f = 180.0 * 3.5 * 0.85 / 0.273;
+    // Table 1: T_max = 180 N·m, G = 4.88, η_T = 0.85, R_wheel = 0.381 m.
+    let f = 180.0 * 4.88 * 0.85 / 0.381;
     let (k, c): (f64, f64) = (f / (1400.0 * GRAVITY_MPS2), 0.01);
     let hand_rad = (k / (1.0 + c * c).sqrt()).asin() - c.atan();
     assert!(
@@ -130,7 +133,7 @@ fn gradeability_from_standstill_matches_the_force_balance() {
         g.grade_rad
     );
     assert_eq!(g.limit, Limit::MotorTorque);
-    // 30:1: traction (16.8 kN) beats the driven axle's grip: tanθ = φ·share − c.
+    // 30:1: traction (12.0 kN) beats the driven axle's grip (5.8 kN): tanθ = φ·share − c.
     let p = simplified(&["vehicle.gear_ratio=30"]);
     let g = performance::gradeability(&p, 0.0, 0.5);
     let hand_pct = 100.0 * (0.85 * 0.5 - 0.01);
@@ -150,7 +153,7 @@ fn starting_torque_is_the_launch_force_back_through_the_gear() {
     let trace_v = [0.0, 1.5, 2.0];
     let s = performance::starting_torque_required(&p, &trace_t, &trace_v, None);
     let force_n = 1400.0 * 1.15 * 1.5 + 0.01 * 1400.0 * GRAVITY_MPS2;
-    let hand_nm = force_n * 0.273 / (3.5 * 0.85);
+    let hand_nm = force_n * 0.381 / (4.88 * 0.85); // Table 1's R_wheel, G, η_T
     assert!(
         rel(s.required_nm, hand_nm) < 1e-9,
         "{} vs {hand_nm}",
@@ -158,9 +161,9 @@ fn starting_torque_is_the_launch_force_back_through_the_gear() {
     );
     assert_eq!(s.time_s, 0.0);
     // Twice the ratio asks for half the motor torque.
-    let p8 = simplified(&["vehicle.gear_ratio=7"]);
-    let s8 = performance::starting_torque_required(&p8, &trace_t, &trace_v, None);
-    assert!(rel(s8.required_nm, hand_nm / 2.0) < 1e-9);
+    let p_twice = simplified(&["vehicle.gear_ratio=9.76"]);
+    let s_twice = performance::starting_torque_required(&p_twice, &trace_t, &trace_v, None);
+    assert!(rel(s_twice.required_nm, hand_nm / 2.0) < 1e-9);
 }
 
 #[test]
@@ -169,7 +172,7 @@ fn cruise_power_is_road_load_through_the_drivetrain_plus_aux() {
     let v = 50.0 * MPS_PER_KMH;
     let c = performance::cruise(&p, v);
     let load_n = 0.01 * 1400.0 * GRAVITY_MPS2;
-    let hand_w = load_n * v / 0.85 / (0.9 * 0.95) + 300.0;
+    let hand_w = load_n * v / 0.85 / (0.97 * 0.98) + 300.0; // Table 1's η_T, η_M, η_I, P_aux
     assert!(
         rel(c.battery_power_w, hand_w) < 1e-9,
         "{} vs {hand_w}",

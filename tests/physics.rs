@@ -544,7 +544,7 @@ fn grade_costs_m_g_sin_theta_v_over_eta() {
         .pack_power_w
     };
     let theta = 2.0_f64.to_radians();
-    let eta = 0.85 * 0.9 * 0.95;
+    let eta = 0.85 * 0.97 * 0.98; // Table 1's η_T·η_M·η_I
     let extra = flat.vehicle.mass_kg * GRAVITY_MPS2 * theta.sin() * v / eta;
     let rolling_change = flat.vehicle.rolling_force_n(v, 0.0) * (1.0 - theta.cos()) * v / eta;
     assert!(rel(run(&hill) - run(&flat), extra - rolling_change) < 1e-6);

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 8
   storage_identifier: mcap
   duration:
-    nanoseconds: 1797439720
+    nanoseconds: 4528561318
   starting_time:
-    nanoseconds_since_epoch: 1797151932282860110
-  message_count: 6032
+    nanoseconds_since_epoch: 1797591145188421554
+  message_count: 6048
   topics_with_message_count:
   - topic_metadata:
       name: /vehicle/state
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
             nsec: 854775807
           avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 2014
+    message_count: 2022
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
             nsec: 854775807
           avoid_ros_namespace_conventions: false
       type_description_hash: ''
-    message_count: 2014
+    message_count: 2022
   - topic_metadata:
       name: /cmd/driver
       type: ev_plant/msg/DriverCommand
@@ -80,10 +80,10 @@ rosbag2_bagfile_information:
   files:
   - path: safari_lockstep_live_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797151932282860110
+      nanoseconds_since_epoch: 1797591145188421554
     duration:
-      nanoseconds: 1797439720
-    message_count: 6032
+      nanoseconds: 4528561318
+    message_count: 6048
   custom_data:
     producer: ev_plant 0.1.0
   ros_distro: jazzy
