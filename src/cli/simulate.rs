@@ -113,42 +113,14 @@ pub struct BeyondArgs {
     pub plot: Option<PathBuf>,
 }
 
-const CSV_HEADER: &str = "t_s,v_ref_mps,v_mps,accel_cmd,brake_cmd,motor_rpm,motor_torque_nm,\
-pack_voltage_v,pack_current_a,soc,e_batt_wh,dist_m,battery_power_w,regen_fraction,friction_fraction,\
-tractive_force_n,limit_motor_torque,limit_motor_power,limit_motor_rpm,limit_battery_power,\
-limit_regen_power,battery_empty,battery_full";
-
 fn write_csv_row(w: &mut impl Write, r: &Record) -> std::io::Result<()> {
-    let o = r.outputs;
-    let l = &o.limits;
-    let b = |x: bool| u8::from(x);
-    writeln!(
-        w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        r.t_s,
-        r.reference_mps,
-        o.speed_mps,
-        o.accelerator,
-        o.brake,
-        o.motor_speed_rpm,
-        o.motor_torque_nm,
-        o.battery.pack_voltage_v,
-        o.battery.pack_current_a,
-        o.soc,
-        r.state.ledger.battery_wh(),
-        o.distance_m,
-        o.battery.pack_power_w,
-        o.brakes.regen_fraction,
-        o.brakes.friction_fraction,
-        o.tractive_force_n,
-        b(l.motor_torque),
-        b(l.motor_power),
-        b(l.motor_rpm),
-        b(l.battery_power),
-        b(l.regen_power),
-        b(l.battery_empty),
-        b(l.battery_full),
-    )
+    // f64's Display writes the shortest text that reads back as the same double ("1" for 1.0).
+    let values = r.values();
+    write!(w, "{}", values[0])?;
+    for v in &values[1..] {
+        write!(w, ",{v}")?;
+    }
+    writeln!(w)
 }
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
@@ -184,7 +156,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         Some(path) => {
             let mut file = AtomicFile::create(path)
                 .with_context(|| format!("{}: cannot create", path.display()))?;
-            writeln!(file.writer(), "{CSV_HEADER}")?;
+            writeln!(file.writer(), "{}", sim::STEP_COLUMNS.join(","))?;
             Some(file)
         }
         None => None,

@@ -4,15 +4,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::output::write_file;
-use ev_plant::sim;
-use ev_plant::study::grid::{parse_axis, Grid, Shard};
-use ev_plant::study::objective::Objective;
+use ev_plant::study::grid::Shard;
 use ev_plant::study::plot::write_plots;
 use ev_plant::study::sweep::{self, SweepOutput, SweepSpec};
 
@@ -86,40 +83,15 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge(merge)) = &args.command {
         return run_merge(merge);
     }
-    let mut fixed = Vec::new();
-    let mut axes = Vec::new();
-    for assignment in &args.sets {
-        match parse_axis(assignment).map_err(anyhow::Error::msg)? {
-            Some(axis) => axes.push(axis),
-            None => fixed.push(assignment.clone()),
-        }
-    }
-    let (base_tree, source) = config::load_tree(args.params.as_deref(), "vehicle_plant", &fixed)?;
-    // A misspelt key would make every point fail the same way: refuse it once, up front.
-    let keys = fixed
-        .iter()
-        .filter_map(|a| a.split_once('=').map(|(k, _)| k.trim()))
-        .chain(axes.iter().map(|a| a.key.as_str()));
-    for key in keys {
-        config::check_key(&base_tree, key).map_err(|e| anyhow::anyhow!("--set: {e}"))?;
-    }
-    let axes = axes
-        .into_iter()
-        .map(|a| {
-            if config::is_integer_key(&base_tree, &a.key) {
-                a.as_integer()
-            } else {
-                Ok(a)
-            }
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(anyhow::Error::msg)?;
-    if !(args.dt > 0.0 && args.dt <= sim::MAX_DT_S) {
-        bail!("--dt must be in (0, {}] s, got {}", sim::MAX_DT_S, args.dt);
-    }
-    if let Some(text) = &args.objective {
-        Objective::parse(text).map_err(anyhow::Error::msg)?;
-    }
+    let (spec, base_tree, source) = SweepSpec::prepare(
+        args.params.as_deref(),
+        &args.sets,
+        &args.cycle,
+        args.dt,
+        args.until_empty,
+        args.objective.as_deref(),
+    )
+    .map_err(anyhow::Error::msg)?;
     let shard = args
         .shard
         .as_deref()
@@ -127,22 +99,6 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         .transpose()
         .map_err(anyhow::Error::msg)?;
     let cycle = Cycle::load(&args.cycle)?;
-    let grid = Grid::new(axes).map_err(anyhow::Error::msg)?;
-    let spec = SweepSpec {
-        params: args
-            .params
-            .as_ref()
-            .map_or(config::EMBEDDED_SAFARI.to_string(), |p| {
-                p.display().to_string()
-            }),
-        fixed,
-        grid_points: grid.len(),
-        grid,
-        cycle: args.cycle.clone(),
-        dt_s: args.dt,
-        until_empty: args.until_empty,
-        objective: args.objective.clone(),
-    };
     let started = Instant::now();
     let output = sweep::run(&spec, &base_tree, &source, &cycle, shard, args.threads)
         .map_err(anyhow::Error::msg)?;

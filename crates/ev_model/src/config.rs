@@ -174,7 +174,8 @@ pub fn load(
     load_layered(file, &[], node_name, overrides)
 }
 
-fn read(path: &Path) -> Result<(String, String), ConfigError> {
+/// A parameter file's text and its source for error messages (the path as given).
+pub fn read(path: &Path) -> Result<(String, String), ConfigError> {
     let source = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| error(&source, None, format!("cannot read: {e}")))?;
@@ -209,7 +210,17 @@ fn build_tree(
         Some(path) => read(path)?,
         None => (Params::SAFARI_YAML.to_string(), EMBEDDED_SAFARI.to_string()),
     };
-    let mut tree = node_parameters(&text, &source, node_name)?;
+    build_tree_text(&text, source, overlays, node_name, overrides)
+}
+
+fn build_tree_text(
+    text: &str,
+    source: String,
+    overlays: &[&Path],
+    node_name: &str,
+    overrides: &[String],
+) -> Result<LayeredTree, ConfigError> {
+    let mut tree = node_parameters(text, &source, node_name)?;
     let mut layers = Vec::new();
     let mut source = source;
     for path in overlays {
@@ -276,6 +287,18 @@ pub fn load_tree(
     overrides: &[String],
 ) -> Result<(Value, String), ConfigError> {
     let t = build_tree(file, &[], node_name, overrides)?;
+    Ok((t.tree, t.source))
+}
+
+/// [`load_tree`] of a parameter file's text (`source` names it in errors): for callers that
+/// hold the text rather than a path (the Python package's `Params.from_dict`).
+pub fn load_tree_text(
+    text: &str,
+    source: &str,
+    node_name: &str,
+    overrides: &[String],
+) -> Result<(Value, String), ConfigError> {
+    let t = build_tree_text(text, source.to_string(), &[], node_name, overrides)?;
     Ok((t.tree, t.source))
 }
 

@@ -6,9 +6,11 @@
 //! - [`route`]: grade along the road, by distance driven.
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
+//! - [`study`]: sweep grids, objectives and the evaluation of one grid point.
 
 pub mod config;
 pub mod cycle;
 pub mod model;
 pub mod route;
 pub mod sim;
+pub mod study;

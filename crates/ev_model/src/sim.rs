@@ -2,6 +2,8 @@
 //! is summarized. Pure computation: records leave through the observer hook, nothing is
 //! written here.
 
+use std::ops::ControlFlow;
+
 use serde::Serialize;
 
 use crate::cycle::{Cycle, CycleCursor};
@@ -71,6 +73,69 @@ pub struct Record<'a> {
     pub pedals: Pedals,
     pub outputs: &'a Outputs,
     pub state: &'a State,
+}
+
+/// The per-step columns of a run, in order: `simulate --csv`'s header and the Python package's
+/// arrays. Limits are 0 or 1.
+pub const STEP_COLUMNS: [&str; 23] = [
+    "t_s",
+    "v_ref_mps",
+    "v_mps",
+    "accel_cmd",
+    "brake_cmd",
+    "motor_rpm",
+    "motor_torque_nm",
+    "pack_voltage_v",
+    "pack_current_a",
+    "soc",
+    "e_batt_wh",
+    "dist_m",
+    "battery_power_w",
+    "regen_fraction",
+    "friction_fraction",
+    "tractive_force_n",
+    "limit_motor_torque",
+    "limit_motor_power",
+    "limit_motor_rpm",
+    "limit_battery_power",
+    "limit_regen_power",
+    "battery_empty",
+    "battery_full",
+];
+
+impl Record<'_> {
+    /// This step's value of each of [`STEP_COLUMNS`], in order.
+    #[inline]
+    pub fn values(&self) -> [f64; STEP_COLUMNS.len()] {
+        let o = self.outputs;
+        let l = &o.limits;
+        let b = |x: bool| f64::from(u8::from(x));
+        [
+            self.t_s,
+            self.reference_mps,
+            o.speed_mps,
+            o.accelerator,
+            o.brake,
+            o.motor_speed_rpm,
+            o.motor_torque_nm,
+            o.battery.pack_voltage_v,
+            o.battery.pack_current_a,
+            o.soc,
+            self.state.ledger.battery_wh(),
+            o.distance_m,
+            o.battery.pack_power_w,
+            o.brakes.regen_fraction,
+            o.brakes.friction_fraction,
+            o.tractive_force_n,
+            b(l.motor_torque),
+            b(l.motor_power),
+            b(l.motor_rpm),
+            b(l.battery_power),
+            b(l.regen_power),
+            b(l.battery_empty),
+            b(l.battery_full),
+        ]
+    }
 }
 
 /// Time and distance spent off the cycle, and what bound the vehicle meanwhile.
@@ -281,6 +346,9 @@ impl Driver {
 pub enum RunError {
     #[error("--dt must be in (0, {MAX_DT_S}] s, got {0}")]
     BadStep(String),
+    /// The observer of [`drive_with`] stopped the run after this many steps.
+    #[error("stopped after {0} steps")]
+    Stopped(u64),
 }
 
 /// Drive `cycle` (once, or until empty) and summarize. `observer` sees every step.
@@ -311,6 +379,21 @@ pub fn drive(
     cycle: &Cycle,
     options: &RunOptions,
     mut observer: impl FnMut(&Record),
+) -> Result<Drive, RunError> {
+    drive_with(params, cycle, options, |record| {
+        observer(record);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`drive`] with an observer that may stop the run ([`RunError::Stopped`]): a caller that
+/// must answer an interrupt (Python's Ctrl-C) between steps.
+#[inline]
+pub fn drive_with(
+    params: &Params,
+    cycle: &Cycle,
+    options: &RunOptions,
+    mut observer: impl FnMut(&Record) -> ControlFlow<()>,
 ) -> Result<Drive, RunError> {
     let dt = options.dt_s;
     if !(dt > 0.0 && dt <= MAX_DT_S) {
@@ -378,7 +461,7 @@ pub fn drive(
                 dt,
                 options.tracking_tolerance_kmh,
             );
-            observer(&Record {
+            let flow = observer(&Record {
                 t_s,
                 lap,
                 reference_mps: reference,
@@ -386,6 +469,9 @@ pub fn drive(
                 outputs: &outputs,
                 state: &state,
             });
+            if flow.is_break() {
+                return Err(RunError::Stopped(state.step));
+            }
             sim_time_s = t_s;
             if options.until_empty && outputs.limits.battery_empty {
                 driven_range_km = Some(state.distance_m / 1000.0);
