@@ -7,7 +7,10 @@
 #      include folders of the wheel build machine),
 #   4. the repository's own msg package (package.xml, CMakeLists.txt, msg/), built with cmake+ninja
 #      in $VENV/build/ev_plant_msgs and installed into the venv prefix, so that
-#      `$VENV/bin/python -c "from ev_plant.msg import VehicleState, DriverCommand"` works.
+#      `$VENV/bin/python -c "from ev_plant.msg import VehicleState, DriverCommand"` works,
+#   5. the model as a Python package (crates/ev_py, `import ev_plant`: one abi3 wheel built by
+#      maturin with the Cargo target dir of the Rust build, ${CARGO_TARGET_DIR:-<repo>/target})
+#      and the optional libraries its tests use (scripts/requirements-py.txt: pandas, dask).
 # Idempotent: pip is skipped while the stamp records the same requirements hash, and the msg build
 # while the hash of msg/*.msg, package.xml and CMakeLists.txt is unchanged. Prints one line per
 # stage with its time. Needs the package registry (run it outside any network namespace), a C/C++
@@ -20,6 +23,8 @@ PYTHON="${EV_PLANT_PYTHON:-python3}"
 REQ="$REPO/scripts/requirements-ros.txt"
 PIP_STAMP="$VENV/.ev_plant-pip.stamp"
 MSG_STAMP="$VENV/.ev_plant-msgs.stamp"
+PY_STAMP="$VENV/.ev_plant-py.stamp"
+REQ_PY="$REPO/scripts/requirements-py.txt"
 BUILD_DIR="$VENV/build/ev_plant_msgs"
 LOG_DIR="$VENV/build/logs"
 # Bump when the build recipe below changes in a way that needs a rebuild.
@@ -145,7 +150,9 @@ MSG_HASH=$( {
 if [[ -f "$MSG_STAMP" && "$(cat "$MSG_STAMP")" == "$MSG_HASH" && -f "$VENV/share/ev_plant/package.xml" ]]; then
     stage_done "cached (msg/, package.xml, CMakeLists.txt unchanged)"
 else
-    rm -f "$MSG_STAMP"
+    # The msg package and the model package share site-packages/ev_plant: reinstall the model
+    # after the msgs (their install writes an empty ev_plant/__init__.py).
+    rm -f "$MSG_STAMP" "$PY_STAMP"
     mkdir -p "$LOG_DIR"
     # Uninstall what the previous build installed (a removed .msg must not linger), then build
     # from a clean build directory.
@@ -169,8 +176,35 @@ else
     stage_done "built and installed ev_plant msgs into $VENV"
 fi
 
+# --- model: the Python package of crates/ev_py --------------------------------------------------
+# Rebuilt when any source of the model or the package changes (or the msgs were reinstalled);
+# cargo's target dir is shared with the Rust build, so only the package's own crate compiles.
+stage_start model
+PY_HASH=$( {
+    echo "$MSG_HASH"
+    cat "$REQ_PY"
+    cd "$REPO"
+    find Cargo.toml Cargo.lock crates/ev_model crates/ev_py cycles params -type f \
+        -not -path '*/__pycache__/*' | LC_ALL=C sort | while IFS= read -r f; do
+        echo "== $f"
+        cat "$f"
+    done
+} | sha)
+if [[ -f "$PY_STAMP" && "$(cat "$PY_STAMP")" == "$PY_HASH" ]]; then
+    stage_done "cached (crates/ev_model, crates/ev_py unchanged)"
+else
+    rm -f "$PY_STAMP"
+    mkdir -p "$LOG_DIR"
+    logged "$LOG_DIR/pip-py.log" "$PY" -m pip install --disable-pip-version-check --no-input -r "$REQ_PY"
+    export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$REPO/target}"
+    logged "$LOG_DIR/model-wheel.log" "$PY" -m pip install --disable-pip-version-check --no-input \
+        --force-reinstall --no-deps --no-build-isolation "$REPO/crates/ev_py"
+    echo "$PY_HASH" >"$PY_STAMP"
+    stage_done "built and installed the ev_plant model package (crates/ev_py) into $VENV"
+fi
+
 # --- check -------------------------------------------------------------------------------------
 stage_start check
-"$PY" -c 'import rclpy, rosbags, numpy; from ev_plant.msg import VehicleState, DriverCommand' \
-    || die "the venv cannot import rclpy / ev_plant.msg (delete $VENV and rerun)"
-stage_done "rclpy, rosbags, numpy and ev_plant.msg import"
+"$PY" -c 'import rclpy, rosbags, numpy; from ev_plant.msg import VehicleState, DriverCommand; from ev_plant import simulate' \
+    || die "the venv cannot import rclpy / ev_plant.msg / ev_plant.simulate (delete $VENV and rerun)"
+stage_done "rclpy, rosbags, numpy, ev_plant.msg and the ev_plant model import"

@@ -1,0 +1,496 @@
+"""ev_plant: the converted electric vehicle's forward-approach model from Python.
+
+The model is the Rust crate ``ev_model`` (``ev_plant._model``); results equal ``ev_plant
+simulate`` / ``ev_plant sweep`` bit for bit. Units are in every name: ``_s``, ``_mps``,
+``_nm``, ``_w``, ``_v``, ``_a``, ``_wh``, ``_pct``, ``_rad``.
+
+- :class:`Params`: a vehicle's parameters (the embedded safari vehicle, a ROS 2 parameter file,
+  a dict), with ``set`` overrides validated as ``--set`` is.
+- :class:`Cycle`: a built-in cycle, a CSV file, or NumPy arrays; ``with_route`` for grade by
+  distance.
+- :func:`simulate`: the offline run; ``.summary`` (the ``simulate --json`` keys) and every step
+  column as a NumPy array.
+- :class:`Plant`: the plant stepped by the caller (co-simulation, controllers, MPC/RL rollback).
+- :func:`perf`, :func:`sweep`: the standard performance tests and design sweeps.
+
+This folder is also where the repository's ROS 2 message package installs ``ev_plant.msg``
+(``from ev_plant.msg import VehicleState``): both live side by side.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import Executor
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _model
+from ._model import CycleFileError, ParameterError, PlantState, Step, SweepJob, step_columns
+
+__all__ = [
+    "Params",
+    "Cycle",
+    "SimResult",
+    "Plant",
+    "PlantState",
+    "Step",
+    "SweepResult",
+    "ParameterError",
+    "CycleFileError",
+    "simulate",
+    "perf",
+    "sweep",
+    "step_columns",
+    "STEP_COLUMNS",
+    "MAX_DT_S",
+    "DEFAULT_CYCLE",
+]
+
+#: The per-step columns, in order (``simulate --csv``'s header); limits are 0.0 or 1.0.
+STEP_COLUMNS: tuple = tuple(step_columns())
+#: Largest step the runner accepts [s].
+MAX_DT_S: float = _model.MAX_DT_S
+#: The cycle ``ev_plant simulate`` drives by default.
+DEFAULT_CYCLE = "wltc_class3b"
+
+
+def _yaml_value(value: Any) -> str:
+    """A Python value as the YAML text ``--set KEY=VALUE`` takes (JSON is YAML)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    return json.dumps(value)
+
+
+class Params:
+    """A vehicle's parameters, validated as ``ev_plant simulate --params FILE --set K=V`` is.
+
+    ``Params()`` is the embedded default (params/safari.yaml, the paper's safari vehicle).
+    Objects are immutable: :meth:`set` returns a new one. Refused values raise
+    :class:`ParameterError` (a ``ValueError``) with ``.source``, ``.key`` and ``.reason``, the
+    CLI's words.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, _native: Optional[_model.Params] = None, **overrides: Any) -> None:
+        native = _native if _native is not None else _model.Params()
+        if overrides:
+            native = native.with_overrides(_assignments(overrides))
+        self._native = native
+
+    @classmethod
+    def from_yaml(cls, path: Union[str, os.PathLike]) -> "Params":
+        """A ROS 2 parameter file (``/**: ros__parameters: {vehicle: …, motor: …}``)."""
+        return cls(_model.Params.from_yaml(os.fspath(path)))
+
+    @classmethod
+    def from_dict(cls, parameters: Mapping[str, Any], source: str = "<dict>") -> "Params":
+        """Nested groups as :meth:`to_dict` gives them (``{"vehicle": {"mass_kg": 1400, …}}``).
+
+        Every parameter is required, as in a parameter file; for a few changes use :meth:`set`.
+        """
+        text = json.dumps({"/**": {"ros__parameters": _plain(parameters)}})
+        return cls(_model.Params.from_text(text, source))
+
+    def set(self, key: Optional[str] = None, value: Any = None, **overrides: Any) -> "Params":
+        """A copy with overrides: ``set("vehicle.gear_ratio", 8)`` or keywords with ``__`` for
+        the dots, ``set(vehicle__gear_ratio=8, vehicle__mass_kg=1500)``. Derived keys work too
+        (``motor.torque_scale``, ``motor.peak_power_w``, ``battery.cells_parallel``, …)."""
+        assignments = []
+        if key is not None:
+            assignments.append(f"{key}={_yaml_value(value)}")
+        assignments.extend(_assignments(overrides))
+        return Params(self._native.with_overrides(assignments))
+
+    def to_dict(self) -> dict:
+        """The validated parameters as nested groups (keys carry their units)."""
+        return json.loads(self._native.to_json())
+
+    def flat(self) -> dict:
+        """Every parameter by dotted key (``"vehicle.mass_kg": 1400.0``), in file order."""
+        return {k: json.loads(v) for k, v in self._native.flat()}
+
+    def get(self, key: str) -> Any:
+        """One parameter by dotted key; ``KeyError`` naming it if there is none."""
+        flat = self.flat()
+        if key not in flat:
+            raise KeyError(f"no parameter `{key}`")
+        return flat[key]
+
+    def __getitem__(self, key: str) -> Any:
+        return self.get(key)
+
+    @property
+    def source(self) -> str:
+        """Where the values came from (file, embedded default, ``with --set``)."""
+        return self._native.source
+
+    @property
+    def overrides(self) -> list:
+        """The ``KEY=VALUE`` overrides applied, in order."""
+        return list(self._native.overrides)
+
+    def __repr__(self) -> str:
+        return f"Params({self.source!r}, overrides={self.overrides!r})"
+
+    def __reduce__(self):
+        return (Params, (self._native,))
+
+
+def _plain(value: Any) -> Any:
+    """Mappings and arrays as JSON-ready Python values."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _assignments(overrides: Mapping[str, Any]) -> list:
+    return [f"{k.replace('__', '.')}={_yaml_value(v)}" for k, v in overrides.items()]
+
+
+def _array(data: bytearray) -> np.ndarray:
+    return np.frombuffer(data, dtype="<f8")
+
+
+class Cycle:
+    """A drive cycle: reference speed against time, optionally grade (by time or by distance).
+
+    ``Cycle("wltc_class3b")`` is a built-in (see :meth:`built_in`), ``Cycle("run.csv")`` a CSV
+    file (``time_s`` and ``speed_mps`` or ``speed_kmh``, optional ``grade_pct``). Bad files raise
+    :class:`CycleFileError` with ``.source``, ``.line`` and ``.reason``.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, name_or_path: Union[str, os.PathLike] = DEFAULT_CYCLE, *, _native=None) -> None:
+        self._native = _native if _native is not None else _model.Cycle(os.fspath(name_or_path))
+
+    @classmethod
+    def from_arrays(
+        cls,
+        time_s: Sequence[float],
+        speed_mps: Sequence[float],
+        grade_pct: Optional[Sequence[float]] = None,
+        name: str = "arrays",
+    ) -> "Cycle":
+        """From arrays: times [s] strictly increasing, speeds [m/s] finite and >= 0, grade [%].
+
+        Checked as a CSV file is; an error's ``.line`` is the sample index + 2 (the header is
+        line 1) and its message names the sample.
+        """
+        t = np.asarray(time_s, dtype=float).ravel()
+        v = np.asarray(speed_mps, dtype=float).ravel()
+        columns = [t, v]
+        header = "time_s,speed_mps"
+        if grade_pct is not None:
+            columns.append(np.asarray(grade_pct, dtype=float).ravel())
+            header += ",grade_pct"
+        lengths = {len(c) for c in columns}
+        if len(lengths) != 1:
+            raise ValueError(f"{name}: time_s, speed_mps and grade_pct must have one length, got {[len(c) for c in columns]}")
+        # repr() writes the shortest text that reads back as the same double: exact.
+        lines = [header] + [",".join(repr(float(x)) for x in row) for row in zip(*columns)]
+        try:
+            native = _model.Cycle.from_csv_text("\n".join(lines) + "\n", name, name)
+        except CycleFileError as e:
+            if e.line is not None and e.line >= 2:
+                e.args = (f"{name}: sample {e.line - 2}: {e.reason}",)
+            raise
+        return cls(_native=native)
+
+    @classmethod
+    def from_csv_text(cls, text: str, source: str = "<text>") -> "Cycle":
+        """From CSV text, as a cycle file."""
+        return cls(_native=_model.Cycle.from_csv_text(text, source))
+
+    def with_route(self, path: Union[str, os.PathLike]) -> "Cycle":
+        """This cycle on a route (CSV: ``distance_m`` with ``grade_pct`` or ``elevation_m``):
+        grade by distance driven, as ``simulate --route``."""
+        return Cycle(_native=self._native.with_route(os.fspath(path)))
+
+    @staticmethod
+    def built_in() -> dict:
+        """``{name: description}`` of the built-in cycles."""
+        return dict(_model.Cycle.built_in())
+
+    @property
+    def name(self) -> str:
+        return self._native.name
+
+    @property
+    def time_s(self) -> np.ndarray:
+        """Sample times [s]."""
+        return _array(self._native._time_s())
+
+    @property
+    def speed_mps(self) -> np.ndarray:
+        """Reference speed at each sample [m/s]."""
+        return _array(self._native._speed_mps())
+
+    @property
+    def grade_rad(self) -> Optional[np.ndarray]:
+        """Grade at each sample [rad], or None."""
+        g = self._native._grade_rad()
+        return None if g is None else _array(g)
+
+    @property
+    def duration_s(self) -> float:
+        return self._native.duration_s
+
+    @property
+    def distance_m(self) -> float:
+        return self._native.distance_m
+
+    @property
+    def phases(self) -> list:
+        """``[(name, start_s, end_s), …]`` (WLTC's Low … Extra-high, …)."""
+        return self._native.phases
+
+    def __repr__(self) -> str:
+        return repr(self._native)
+
+    def __reduce__(self):
+        return (_cycle_from_native, (self._native,))
+
+
+def _cycle_from_native(native) -> Cycle:
+    return Cycle(_native=native)
+
+
+def _cycle(cycle: Union[Cycle, str, os.PathLike, None]) -> Cycle:
+    if cycle is None:
+        return Cycle(DEFAULT_CYCLE)
+    return cycle if isinstance(cycle, Cycle) else Cycle(cycle)
+
+
+def _columns(data: Optional[bytearray], steps: int) -> dict:
+    if data is None:
+        return {}
+    table = _array(data).reshape(len(STEP_COLUMNS), steps)
+    return {name: table[i] for i, name in enumerate(STEP_COLUMNS)}
+
+
+def _frame_libraries(columns: Mapping[str, np.ndarray], library: str):
+    if library == "pandas":
+        import pandas  # optional: only this method needs it
+
+        return pandas.DataFrame(dict(columns))
+    import polars  # optional: only this method needs it
+
+    return polars.DataFrame(dict(columns))
+
+
+class SimResult:
+    """A run: ``summary`` (the ``simulate --json`` keys; ``wall_time_s`` the drive's wall time)
+    and ``columns`` (each step column, :data:`STEP_COLUMNS`, a float64 array, one per step)."""
+
+    __slots__ = ("summary", "columns")
+
+    def __init__(self, summary: dict, columns: dict) -> None:
+        self.summary = summary
+        self.columns = columns
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.columns[column]
+
+    def to_numpy(self) -> np.ndarray:
+        """The columns as one ``(steps, columns)`` array, in :data:`STEP_COLUMNS` order."""
+        return np.column_stack([self.columns[c] for c in STEP_COLUMNS])
+
+    def to_pandas(self):
+        """The columns as a pandas DataFrame (needs pandas)."""
+        return _frame_libraries(self.columns, "pandas")
+
+    def to_polars(self):
+        """The columns as a polars DataFrame (needs polars)."""
+        return _frame_libraries(self.columns, "polars")
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (
+            f"SimResult({s['cycle']}: {s['distance_km']:.3f} km, {s['wh_per_km']:.1f} Wh/km, "
+            f"SOC {s['soc_start']:.4f} -> {s['soc_end']:.4f}, {s['steps']} steps)"
+        )
+
+
+def simulate(
+    params: Optional[Params] = None,
+    cycle: Union[Cycle, str, os.PathLike, None] = None,
+    dt: float = 0.01,
+    until_empty: bool = False,
+    laps: int = 1,
+    columns: bool = True,
+) -> SimResult:
+    """Drive ``cycle`` (default WLTC class 3b) with the PD driver, as ``ev_plant simulate``.
+
+    ``dt`` is the step [s]; ``until_empty`` repeats the cycle until ``battery.soc_min``;
+    ``laps`` drives it several times back to back; ``columns=False`` keeps only the summary
+    (the drive then stores nothing per step). The GIL is released while driving; Ctrl-C raises
+    ``KeyboardInterrupt`` within about 10 ms.
+    """
+    params = params if params is not None else Params()
+    summary, data, steps = _model._simulate(
+        params._native, _cycle(cycle)._native, dt, until_empty, laps, columns
+    )
+    return SimResult(json.loads(summary), _columns(data, steps))
+
+
+def perf(params: Optional[Params] = None, cycle: Union[Cycle, str, None] = None, dt: float = 0.01) -> dict:
+    """The standard performance tests (0-50 and 0-100 km/h, top speed and its limit,
+    gradeability, starting torque the cycle asks for, cruise at 50 km/h): the flat keys of a
+    summary, ``None`` where a speed is not reached."""
+    params = params if params is not None else Params()
+    return json.loads(_model._perf(params._native, _cycle(cycle)._native, dt))
+
+
+def _float64_bytes(name: str, values: Any) -> bytes:
+    array = np.ascontiguousarray(values, dtype="<f8")
+    if array.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {array.shape}")
+    return array.tobytes()
+
+
+class Plant(_model.Plant):
+    """The plant for co-simulation: ``Plant(params, dt_s=0.01)`` at rest.
+
+    ``step(accelerator, brake, grade_rad=0.0)`` advances one step and returns a :class:`Step`
+    (attributes named as :data:`STEP_COLUMNS`: ``v_mps``, ``motor_torque_nm``,
+    ``pack_voltage_v``, ``pack_current_a``, ``soc``, ``limit_motor_power`` …).
+    ``step_many`` runs whole pedal sequences; ``state`` is a copy of the whole state, and
+    assigning one back rolls the plant back (MPC, RL).
+    """
+
+    def __new__(cls, params: Optional[Params] = None, dt_s: float = 0.01):
+        params = params if params is not None else Params()
+        return super().__new__(cls, params._native, dt_s)
+
+    def step_many(
+        self,
+        accelerator: Any,
+        brake: Any,
+        grade_rad: Any = None,
+    ) -> dict:
+        """Step through whole pedal sequences (arrays of one length, grade [rad] optional);
+        returns ``{column: array}``. Every value is checked first: a NaN raises ``ValueError``
+        naming its index and leaves the plant as it was."""
+        a = _float64_bytes("accelerator", accelerator)
+        b = _float64_bytes("brake", brake)
+        g = None if grade_rad is None else _float64_bytes("grade_rad", grade_rad)
+        data = self._step_many(a, b, g)
+        return _columns(data, len(a) // 8)
+
+
+def _sweep_chunk(job: SweepJob, indices: list) -> str:
+    """Evaluate some grid points (run by an executor's worker): a JSON list of points."""
+    return job.evaluate_json(indices)
+
+
+def _range_text(axis: Any) -> str:
+    if isinstance(axis, str):
+        return axis
+    if isinstance(axis, (tuple, list)) and len(axis) == 3:
+        return ":".join(repr(_plain(x)) for x in axis)
+    return _yaml_value(axis)
+
+
+class SweepResult:
+    """A sweep's result, as ``ev_plant sweep --json`` writes it: ``points`` (one dict per grid
+    point: ``index``, the swept keys, every summary key, ``bound_by``, or ``error``), ``best``
+    (the objective's verdict, or None) and ``spec`` (what was swept)."""
+
+    __slots__ = ("_json", "table")
+
+    def __init__(self, json_text: str, table: str) -> None:
+        self._json = json.loads(json_text)
+        self.table = table
+
+    @property
+    def points(self) -> list:
+        return self._json["points"]
+
+    @property
+    def best(self) -> Optional[dict]:
+        return self._json["best"]
+
+    @property
+    def spec(self) -> dict:
+        return self._json["sweep"]
+
+    def to_json(self) -> dict:
+        """``{"sweep": …, "shard": None, "points": […], "best": …}``, the CLI's JSON."""
+        return self._json
+
+    def to_records(self) -> list:
+        """One flat dict per point (nested groups dotted: ``off_cycle.time_s``)."""
+        return [_flatten(p) for p in self.points]
+
+    def to_pandas(self):
+        """The points as a pandas DataFrame, nested keys dotted (needs pandas)."""
+        import pandas  # optional: only this method needs it
+
+        return pandas.DataFrame(self.to_records())
+
+    def __str__(self) -> str:
+        return self.table
+
+    def __repr__(self) -> str:
+        return f"SweepResult({len(self.points)} points, best={None if self.best is None else self.best.get('index')})"
+
+
+def _flatten(point: Mapping[str, Any], prefix: str = "") -> dict:
+    out = {}
+    for k, v in point.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def sweep(
+    params: Optional[Params] = None,
+    grid: Union[Mapping[str, Any], Iterable[str]] = (),
+    cycle: Union[Cycle, str, os.PathLike, None] = None,
+    objective: Optional[str] = None,
+    dt: float = 0.01,
+    until_empty: bool = False,
+    workers: Optional[int] = None,
+    executor: Optional[Executor] = None,
+    chunk_points: Optional[int] = None,
+) -> SweepResult:
+    """Run the simulator over a grid, as ``ev_plant sweep``: the result equals its JSON.
+
+    ``grid`` maps keys to ``"START:STOP:STEP"`` or ``(start, stop, step)`` (swept, STOP
+    included) or a single value (fixed), in order; or gives ``"KEY=…"`` strings as ``--set``.
+    ``objective``: ``"min|max KEY [subject to KEY OP NUMBER [and …]]"``.
+
+    Without ``executor`` the points run on ``workers`` native threads (default: one per core),
+    the GIL released. With any ``concurrent.futures.Executor`` (a ``ProcessPoolExecutor``, a
+    Dask ``distributed.Client.get_executor()``, …) chunks of points are submitted to it; the
+    sweep job pickles, so workers may be other processes or machines with ``ev_plant``
+    installed.
+    """
+    params = params if params is not None else Params()
+    if isinstance(grid, Mapping):
+        sets = [f"{k}={_range_text(v)}" for k, v in grid.items()]
+    else:
+        sets = list(grid)
+    job = SweepJob(params._native, sets, _cycle(cycle)._native, dt, until_empty, objective)
+    if executor is None:
+        return SweepResult(*job.run(workers or os.cpu_count() or 1))
+    n = job.points
+    size = chunk_points or max(1, -(-n // (4 * (workers or os.cpu_count() or 1))))
+    chunks = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+    futures = [executor.submit(_sweep_chunk, job, chunk) for chunk in chunks]
+    return SweepResult(*job.finish([f.result() for f in futures]))

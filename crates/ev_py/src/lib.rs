@@ -1,0 +1,994 @@
+//! `ev_plant._model`: the native half of the `ev_plant` Python package (README "Python").
+//!
+//! Thin wrappers over `ev_model`: the parameters, cycles, offline runner, performance tests
+//! and sweep points are the model crate's own, so results equal the CLI's bit for bit. Arrays
+//! cross the boundary as little-endian `f64` bytes (the Python half views them as NumPy
+//! arrays); summaries and sweep points as JSON text (doubles written shortest-exact). Long runs
+//! release the GIL and look for signals every [`SIGNAL_CHECK_STEPS`] steps.
+
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use ev_model::config::{self, ConfigError};
+use ev_model::cycle::{Cycle as ModelCycle, CycleError};
+use ev_model::model::performance::PerformanceSummary;
+use ev_model::model::{self, Inputs, Pedals, Prepared, State};
+use ev_model::route::Route;
+use ev_model::sim::{self, Record, RunError, RunOptions, STEP_COLUMNS};
+use ev_model::study::objective::Point;
+use ev_model::study::sweep::{self, ParamsText, SweepOutput, SweepSpec};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyByteArray, PyDict, PyTuple};
+
+create_exception!(
+    _model,
+    ParameterError,
+    PyValueError,
+    "A parameter set the model refuses: `.source` (file, `--set`), `.key` (dotted, or None), `.reason`."
+);
+create_exception!(
+    _model,
+    CycleFileError,
+    PyValueError,
+    "A cycle or route the model refuses: `.source`, `.line` (1-based, or None), `.reason`."
+);
+
+/// Steps between two looks for a pending signal (Ctrl-C) during a long run: ≈ 10 ms of
+/// stepping, so an interrupt is answered at once and costs nothing measurable.
+const SIGNAL_CHECK_STEPS: u64 = 1 << 16;
+
+/// The node whose section of a ROS 2 parameter file applies (as `ev_plant simulate` reads it).
+const NODE: &str = "vehicle_plant";
+
+fn parameter_error(py: Python<'_>, e: &ConfigError) -> PyErr {
+    let err = ParameterError::new_err(e.to_string());
+    let value = err.value(py);
+    // Attribute setting on a fresh exception instance cannot fail.
+    let _ = value.setattr("source", e.source.clone());
+    let _ = value.setattr("key", e.key.clone());
+    let _ = value.setattr("reason", e.reason.clone());
+    err
+}
+
+fn cycle_error(py: Python<'_>, e: &CycleError) -> PyErr {
+    let err = CycleFileError::new_err(e.to_string());
+    let value = err.value(py);
+    let _ = value.setattr("source", e.source.clone());
+    let _ = value.setattr("line", e.line);
+    let _ = value.setattr("reason", e.reason.clone());
+    err
+}
+
+fn value_error(e: impl ToString) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn json_text(value: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// `f64`s as little-endian bytes, for `numpy.frombuffer`.
+fn f64_bytes<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyByteArray> {
+    let mut bytes = Vec::with_capacity(values.len() * 8);
+    for v in values {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    PyByteArray::new(py, &bytes)
+}
+
+/// Little-endian `f64` bytes (what `numpy.ascontiguousarray(x, '<f8').tobytes()` gives).
+fn f64_values(name: &str, bytes: &[u8]) -> PyResult<Vec<f64>> {
+    if bytes.len() % 8 != 0 {
+        return Err(value_error(format!(
+            "{name}: {} bytes is not a whole number of float64",
+            bytes.len()
+        )));
+    }
+    Ok(bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect())
+}
+
+/// Step columns gathered row by row, handed out column by column (`[column][step]`).
+#[derive(Default)]
+struct Columns {
+    rows: Vec<[f64; STEP_COLUMNS.len()]>,
+}
+
+impl Columns {
+    fn with_capacity(steps: usize) -> Self {
+        Self {
+            rows: Vec::with_capacity(steps),
+        }
+    }
+
+    fn column_major(&self) -> Vec<f64> {
+        let n = self.rows.len();
+        let mut out = vec![0.0; n * STEP_COLUMNS.len()];
+        for (k, row) in self.rows.iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                out[c * n + k] = v;
+            }
+        }
+        out
+    }
+}
+
+/// A vehicle's parameters: a parameter file's text and the `KEY=VALUE` overrides laid over it,
+/// validated as `ev_plant simulate --params FILE --set KEY=VALUE …` validates them.
+#[pyclass(module = "ev_plant._model", frozen, skip_from_py_object)]
+#[derive(Clone)]
+pub struct Params {
+    /// What a sweep description names: the path as given, the embedded default, or `<dict>`.
+    label: String,
+    text: String,
+    text_source: String,
+    overrides: Vec<String>,
+    pub(crate) params: model::Params,
+}
+
+impl Params {
+    fn build(
+        py: Python<'_>,
+        label: String,
+        text: String,
+        text_source: String,
+        overrides: Vec<String>,
+    ) -> PyResult<Self> {
+        let (tree, source) = config::load_tree_text(&text, &text_source, NODE, &overrides)
+            .map_err(|e| parameter_error(py, &e))?;
+        let params =
+            config::params_from_tree(tree, &source).map_err(|e| parameter_error(py, &e))?;
+        Ok(Self {
+            label,
+            text,
+            text_source,
+            overrides,
+            params,
+        })
+    }
+}
+
+#[pymethods]
+impl Params {
+    /// The embedded default (params/safari.yaml: the paper's safari vehicle).
+    #[new]
+    fn new(py: Python<'_>) -> PyResult<Self> {
+        Self::build(
+            py,
+            config::EMBEDDED_SAFARI.into(),
+            model::Params::SAFARI_YAML.into(),
+            config::EMBEDDED_SAFARI.into(),
+            Vec::new(),
+        )
+    }
+
+    /// A ROS 2 parameter file (`/**: ros__parameters: {...}`), as `--params` reads it.
+    #[staticmethod]
+    fn from_yaml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let (text, source) = config::read(&path).map_err(|e| parameter_error(py, &e))?;
+        Self::build(py, path.display().to_string(), text, source, Vec::new())
+    }
+
+    /// Parameters from YAML (or JSON) text of the parameter-file shape; `source` names it in
+    /// errors.
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "<dict>".to_string()))]
+    fn from_text(py: Python<'_>, text: String, source: String) -> PyResult<Self> {
+        Self::build(py, source.clone(), text, source, Vec::new())
+    }
+
+    /// Copies with `KEY=VALUE` overrides appended (values as YAML text, as `--set` takes them).
+    fn with_overrides(&self, py: Python<'_>, assignments: Vec<String>) -> PyResult<Self> {
+        let mut overrides = self.overrides.clone();
+        overrides.extend(assignments);
+        Self::build(
+            py,
+            self.label.clone(),
+            self.text.clone(),
+            self.text_source.clone(),
+            overrides,
+        )
+    }
+
+    /// The validated parameters as JSON text (nested groups, keys with units).
+    fn to_json(&self) -> PyResult<String> {
+        json_text(&self.params)
+    }
+
+    /// Every parameter as `(dotted key, JSON value text)`, in file order.
+    fn flat(&self) -> PyResult<Vec<(String, String)>> {
+        config::flatten(&self.params)
+            .into_iter()
+            .map(|(k, v)| Ok((k, json_text(&v)?)))
+            .collect()
+    }
+
+    /// Where the parameters came from, with `--set` when overridden (as error messages say).
+    #[getter]
+    fn source(&self) -> String {
+        if self.overrides.is_empty() {
+            self.text_source.clone()
+        } else {
+            format!("{} with --set", self.text_source)
+        }
+    }
+
+    /// The `KEY=VALUE` overrides applied, in order.
+    #[getter]
+    fn overrides(&self) -> Vec<String> {
+        self.overrides.clone()
+    }
+
+    /// Pickles as what made it (the file text and overrides), rebuilt in the other process.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let restore = py.import("ev_plant._model")?.getattr("_restore_params")?;
+        let args = (
+            me.label.clone(),
+            me.text.clone(),
+            me.text_source.clone(),
+            me.overrides.clone(),
+        );
+        PyTuple::new(py, [restore.into_any(), args.into_pyobject(py)?.into_any()])
+    }
+}
+
+#[pyfunction]
+fn _restore_params(
+    py: Python<'_>,
+    label: String,
+    text: String,
+    text_source: String,
+    overrides: Vec<String>,
+) -> PyResult<Params> {
+    Params::build(py, label, text, text_source, overrides)
+}
+
+/// How a cycle was made, so that it can be made again in another process.
+#[derive(Clone)]
+enum CycleRecipe {
+    /// A built-in name or a CSV path, as `--cycle` takes it.
+    Load(String),
+    /// CSV text, its source in errors and the cycle's name.
+    Text(String, String, String),
+}
+
+/// A drive cycle: speed against time, optionally grade, optionally a route (grade by distance).
+#[pyclass(module = "ev_plant._model", frozen, skip_from_py_object)]
+#[derive(Clone)]
+pub struct Cycle {
+    recipe: CycleRecipe,
+    route: Option<(String, String)>,
+    cycle: ModelCycle,
+}
+
+impl Cycle {
+    fn make(
+        py: Python<'_>,
+        recipe: CycleRecipe,
+        route: Option<(String, String)>,
+    ) -> PyResult<Self> {
+        let mut cycle = match &recipe {
+            CycleRecipe::Load(name) => ModelCycle::load(name),
+            CycleRecipe::Text(text, source, name) => {
+                ModelCycle::parse_csv(text, source).map(|mut c| {
+                    c.name = name.clone();
+                    c
+                })
+            }
+        }
+        .map_err(|e| cycle_error(py, &e))?;
+        if let Some((text, source)) = &route {
+            let parsed = Route::parse_csv(text, source).map_err(|e| cycle_error(py, &e))?;
+            cycle = cycle.with_route(parsed);
+        }
+        Ok(Self {
+            recipe,
+            route,
+            cycle,
+        })
+    }
+
+    /// What a sweep description names as its cycle (`--cycle`'s argument).
+    fn spec_name(&self) -> String {
+        match &self.recipe {
+            CycleRecipe::Load(name) => name.clone(),
+            CycleRecipe::Text(_, source, _) => source.clone(),
+        }
+    }
+}
+
+#[pymethods]
+impl Cycle {
+    /// A built-in cycle by name (`wltc_class3b`, `nedc`, `us06`, …) or a CSV file path.
+    #[new]
+    fn new(py: Python<'_>, name_or_path: String) -> PyResult<Self> {
+        Self::make(py, CycleRecipe::Load(name_or_path), None)
+    }
+
+    /// A cycle from CSV text (`time_s` and `speed_mps` or `speed_kmh`, optional `grade_pct`).
+    #[staticmethod]
+    #[pyo3(signature = (text, source, name = None))]
+    fn from_csv_text(
+        py: Python<'_>,
+        text: String,
+        source: String,
+        name: Option<String>,
+    ) -> PyResult<Self> {
+        let name = name.unwrap_or_else(|| source.clone());
+        Self::make(py, CycleRecipe::Text(text, source, name), None)
+    }
+
+    /// This cycle on a route: a CSV file of `distance_m` with `grade_pct` or `elevation_m`
+    /// (as `simulate --route`).
+    fn with_route(&self, py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            cycle_error(
+                py,
+                &CycleError {
+                    source: source.clone(),
+                    line: None,
+                    reason: format!("cannot read: {e}"),
+                },
+            )
+        })?;
+        Self::make(py, self.recipe.clone(), Some((text, source)))
+    }
+
+    /// The built-in cycles: `(name, description)`.
+    #[staticmethod]
+    fn built_in() -> Vec<(String, String)> {
+        ev_model::cycle::built_in_names()
+            .map(|(n, d)| (n.to_string(), d.to_string()))
+            .collect()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.cycle.name.clone()
+    }
+
+    /// Sample times [s], as float64 bytes.
+    fn _time_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyByteArray> {
+        f64_bytes(py, &self.cycle.time_s)
+    }
+
+    /// Reference speeds [m/s], as float64 bytes.
+    fn _speed_mps<'py>(&self, py: Python<'py>) -> Bound<'py, PyByteArray> {
+        f64_bytes(py, &self.cycle.speed_mps)
+    }
+
+    /// Grade per sample [rad], as float64 bytes, or None.
+    fn _grade_rad<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyByteArray>> {
+        self.cycle.grade_rad.as_deref().map(|g| f64_bytes(py, g))
+    }
+
+    /// Duration from the first sample to the last [s].
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.cycle.duration_s()
+    }
+
+    /// Distance of the reference trace [m].
+    #[getter]
+    fn distance_m(&self) -> f64 {
+        self.cycle.distance_m()
+    }
+
+    /// Named phases: `(name, start_s, end_s)`.
+    #[getter]
+    fn phases(&self) -> Vec<(String, f64, f64)> {
+        self.cycle
+            .phases
+            .iter()
+            .map(|p| (p.name.clone(), p.start_s, p.end_s))
+            .collect()
+    }
+
+    #[getter]
+    fn has_route(&self) -> bool {
+        self.cycle.route.is_some()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Cycle({:?}: {} samples, {:.1} s, {:.3} km{})",
+            self.cycle.name,
+            self.cycle.time_s.len(),
+            self.cycle.duration_s(),
+            self.cycle.distance_m() / 1000.0,
+            if self.cycle.route.is_some() {
+                ", on a route"
+            } else {
+                ""
+            }
+        )
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let restore = py.import("ev_plant._model")?.getattr("_restore_cycle")?;
+        let (kind, a, b, c) = match &me.recipe {
+            CycleRecipe::Load(name) => ("load", name.clone(), String::new(), String::new()),
+            CycleRecipe::Text(t, s, n) => ("text", t.clone(), s.clone(), n.clone()),
+        };
+        let args = (kind, a, b, c, me.route.clone());
+        PyTuple::new(py, [restore.into_any(), args.into_pyobject(py)?.into_any()])
+    }
+}
+
+#[pyfunction]
+fn _restore_cycle(
+    py: Python<'_>,
+    kind: &str,
+    a: String,
+    b: String,
+    c: String,
+    route: Option<(String, String)>,
+) -> PyResult<Cycle> {
+    let recipe = match kind {
+        "load" => CycleRecipe::Load(a),
+        _ => CycleRecipe::Text(a, b, c),
+    };
+    Cycle::make(py, recipe, route)
+}
+
+/// A run stopped by a signal, or refused: the Python exception to raise.
+fn run_error(e: RunError, pending: Option<PyErr>) -> PyErr {
+    match (e, pending) {
+        (_, Some(err)) => err,
+        (RunError::Stopped(steps), None) => {
+            PyKeyboardInterrupt::new_err(format!("simulate stopped after {steps} steps"))
+        }
+        (e, None) => value_error(e),
+    }
+}
+
+/// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL.
+fn signal_pending(steps: u64, pending: &mut Option<PyErr>) -> bool {
+    if steps % SIGNAL_CHECK_STEPS != 0 {
+        return false;
+    }
+    if let Err(e) = Python::attach(|py| py.check_signals()) {
+        *pending = Some(e);
+        return true;
+    }
+    false
+}
+
+/// Drive `cycle` as `ev_plant simulate` does. Returns `(summary JSON, columns as float64
+/// bytes [column][step] or None, steps)`; `summary["wall_time_s"]` is the drive's wall time.
+#[pyfunction]
+#[pyo3(signature = (params, cycle, dt_s = 0.01, until_empty = false, laps = 1, columns = true))]
+fn _simulate<'py>(
+    py: Python<'py>,
+    params: &Params,
+    cycle: &Cycle,
+    dt_s: f64,
+    until_empty: bool,
+    laps: u32,
+    columns: bool,
+) -> PyResult<(String, Option<Bound<'py, PyByteArray>>, usize)> {
+    if laps < 1 {
+        return Err(value_error(format!("laps must be >= 1, got {laps}")));
+    }
+    let options = RunOptions {
+        dt_s,
+        laps,
+        until_empty,
+        ..RunOptions::default()
+    };
+    let (params, cycle) = (&params.params, &cycle.cycle);
+    let (result, table, wall_time_s, pending) = py.detach(|| {
+        let mut pending = None;
+        let started = Instant::now();
+        let mut table = Columns::default();
+        let result = if columns {
+            let expected = (cycle.duration_s() / dt_s).ceil() * f64::from(laps);
+            table = Columns::with_capacity(if until_empty { 0 } else { expected as usize });
+            sim::drive_with(params, cycle, &options, |r: &Record| {
+                table.rows.push(r.values());
+                if signal_pending(r.state.step, &mut pending) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+        } else {
+            sim::drive_with(params, cycle, &options, |r: &Record| {
+                if signal_pending(r.state.step, &mut pending) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+        };
+        (result, table, started.elapsed().as_secs_f64(), pending)
+    });
+    let drive = result.map_err(|e| run_error(e, pending))?;
+    let mut summary = drive.summary(params, cycle);
+    summary.wall_time_s = wall_time_s;
+    let steps = table.rows.len();
+    let bytes = columns.then(|| f64_bytes(py, &table.column_major()));
+    Ok((json_text(&summary)?, bytes, steps))
+}
+
+/// The standard performance tests (the flat `accel_0_50_s`, `top_speed_kmh`, … keys of a
+/// summary), with the starting torque `cycle` asks for; JSON text.
+#[pyfunction]
+#[pyo3(signature = (params, cycle, dt_s = 0.01))]
+fn _perf(params: &Params, cycle: &Cycle, dt_s: f64) -> PyResult<String> {
+    if !(dt_s > 0.0 && dt_s <= sim::MAX_DT_S) {
+        return Err(value_error(RunError::BadStep(dt_s.to_string())));
+    }
+    let c = &cycle.cycle;
+    json_text(&PerformanceSummary::compute(
+        &params.params,
+        dt_s,
+        &c.time_s,
+        &c.speed_mps,
+        c.grade_rad.as_deref(),
+    ))
+}
+
+/// The names of the step columns, in order (`simulate --csv`'s header).
+#[pyfunction]
+fn step_columns() -> Vec<&'static str> {
+    STEP_COLUMNS.to_vec()
+}
+
+/// A copy of a plant's whole state (speed, distance, battery, ledger, filters), for rollback.
+#[pyclass(module = "ev_plant._model", frozen, skip_from_py_object)]
+#[derive(Clone)]
+pub struct PlantState {
+    state: State,
+    dt_s: f64,
+}
+
+#[pymethods]
+impl PlantState {
+    /// Steps taken.
+    #[getter]
+    fn step(&self) -> u64 {
+        self.state.step
+    }
+    #[getter]
+    fn speed_mps(&self) -> f64 {
+        self.state.speed_mps
+    }
+    #[getter]
+    fn distance_m(&self) -> f64 {
+        self.state.distance_m
+    }
+    #[getter]
+    fn soc(&self) -> f64 {
+        self.state.battery.soc
+    }
+    /// Energy drawn from the battery so far [Wh].
+    #[getter]
+    fn e_batt_wh(&self) -> f64 {
+        self.state.ledger.battery_wh()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "PlantState(step={}, t_s={}, speed_mps={}, soc={})",
+            self.state.step,
+            sim::ns_to_s(self.state.step * sim::step_ns(self.dt_s)),
+            self.state.speed_mps,
+            self.state.battery.soc
+        )
+    }
+}
+
+/// One step's outputs: the step columns (`t_s`, `v_mps`, `motor_torque_nm`, `pack_voltage_v`,
+/// `pack_current_a`, `soc`, limits as 0/1, …; `v_ref_mps` is NaN: a plant has no reference).
+#[pyclass(module = "ev_plant._model", frozen)]
+pub struct Step {
+    values: [f64; STEP_COLUMNS.len()],
+}
+
+#[pymethods]
+impl Step {
+    fn __getattr__(&self, name: &str) -> PyResult<f64> {
+        STEP_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .map(|i| self.values[i])
+            .ok_or_else(|| {
+                pyo3::exceptions::PyAttributeError::new_err(format!(
+                    "Step has no column `{name}` (columns: {})",
+                    STEP_COLUMNS.join(", ")
+                ))
+            })
+    }
+
+    /// `{column: value}` in column order.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in STEP_COLUMNS.iter().zip(self.values) {
+            d.set_item(k, v)?;
+        }
+        Ok(d)
+    }
+
+    fn __dir__(&self) -> Vec<&'static str> {
+        STEP_COLUMNS.to_vec()
+    }
+
+    fn __repr__(&self) -> String {
+        let shown: Vec<String> = ["t_s", "v_mps", "motor_torque_nm", "pack_current_a", "soc"]
+            .iter()
+            .map(|k| {
+                let i = STEP_COLUMNS.iter().position(|c| c == k).expect("a column");
+                format!("{k}={}", self.values[i])
+            })
+            .collect();
+        format!("Step({})", shown.join(", "))
+    }
+}
+
+/// The plant for co-simulation: `model::step` at a fixed `dt`, the pedals from the caller.
+#[pyclass(module = "ev_plant._model", subclass)]
+pub struct Plant {
+    params: model::Params,
+    prepared: Prepared,
+    state: State,
+    dt_s: f64,
+    dt_ns: u64,
+}
+
+impl Plant {
+    #[inline]
+    fn advance(
+        &mut self,
+        accelerator: f64,
+        brake: f64,
+        grade_rad: f64,
+    ) -> [f64; STEP_COLUMNS.len()] {
+        let inputs = Inputs {
+            accelerator,
+            brake,
+            grade_rad,
+        };
+        let outputs = model::step_prepared(&self.params, &self.prepared, &mut self.state, &inputs);
+        Record {
+            t_s: sim::ns_to_s(self.state.step * self.dt_ns),
+            lap: 0,
+            reference_mps: f64::NAN,
+            pedals: Pedals {
+                accelerator: outputs.accelerator,
+                brake: outputs.brake,
+            },
+            outputs: &outputs,
+            state: &self.state,
+        }
+        .values()
+    }
+}
+
+/// A pedal or grade that is not a number: refused before the step, naming it.
+fn check_input(name: &str, value: f64, at: Option<usize>) -> PyResult<()> {
+    if value.is_nan() || value.is_infinite() {
+        let place = at.map_or(String::new(), |i| format!(" at index {i}"));
+        return Err(value_error(format!(
+            "{name}{place} is {value}: pedals and grade must be finite numbers"
+        )));
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl Plant {
+    /// A plant at rest with the battery at `battery.soc_initial`, stepped every `dt_s` [s].
+    #[new]
+    #[pyo3(signature = (params, dt_s = 0.01))]
+    fn new(params: &Params, dt_s: f64) -> PyResult<Self> {
+        if !(dt_s > 0.0 && dt_s <= sim::MAX_DT_S) {
+            return Err(value_error(format!(
+                "dt_s must be in (0, {}] s, got {dt_s}",
+                sim::MAX_DT_S
+            )));
+        }
+        let params = params.params.clone();
+        Ok(Self {
+            prepared: Prepared::new(&params, dt_s),
+            state: State::new(&params),
+            params,
+            dt_s,
+            dt_ns: sim::step_ns(dt_s),
+        })
+    }
+
+    /// One step of `dt_s` with accelerator and brake in [0, 1] (clamped; both pressed: brake
+    /// only) and extra grade [rad] on top of `road.grade_deg`. NaN or infinite: ValueError.
+    #[pyo3(signature = (accelerator, brake, grade_rad = 0.0))]
+    fn step(&mut self, accelerator: f64, brake: f64, grade_rad: f64) -> PyResult<Step> {
+        check_input("accelerator", accelerator, None)?;
+        check_input("brake", brake, None)?;
+        check_input("grade_rad", grade_rad, None)?;
+        Ok(Step {
+            values: self.advance(accelerator, brake, grade_rad),
+        })
+    }
+
+    /// Steps for whole pedal sequences (float64 bytes, equal lengths; grade optional), the GIL
+    /// released. Every value is checked before the first step (a bad one changes nothing).
+    /// Returns the step columns as float64 bytes `[column][step]`.
+    #[pyo3(signature = (accelerator, brake, grade_rad = None))]
+    fn _step_many<'py>(
+        &mut self,
+        py: Python<'py>,
+        accelerator: &[u8],
+        brake: &[u8],
+        grade_rad: Option<&[u8]>,
+    ) -> PyResult<Bound<'py, PyByteArray>> {
+        let accelerator = f64_values("accelerator", accelerator)?;
+        let brake = f64_values("brake", brake)?;
+        let grade = match grade_rad {
+            Some(g) => f64_values("grade_rad", g)?,
+            None => vec![0.0; accelerator.len()],
+        };
+        if brake.len() != accelerator.len() || grade.len() != accelerator.len() {
+            return Err(value_error(format!(
+                "accelerator, brake and grade_rad must have one length: {}, {}, {}",
+                accelerator.len(),
+                brake.len(),
+                grade.len()
+            )));
+        }
+        for (name, values) in [
+            ("accelerator", &accelerator),
+            ("brake", &brake),
+            ("grade_rad", &grade),
+        ] {
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                check_input(name, values[i], Some(i))?;
+            }
+        }
+        let table = py.detach(|| {
+            let mut table = Columns::with_capacity(accelerator.len());
+            for ((&a, &b), &g) in accelerator.iter().zip(&brake).zip(&grade) {
+                table.rows.push(self.advance(a, b, g));
+            }
+            table.column_major()
+        });
+        Ok(f64_bytes(py, &table))
+    }
+
+    /// A copy of the whole state; assign one back to roll the plant back to it.
+    #[getter]
+    fn get_state(&self) -> PlantState {
+        PlantState {
+            state: self.state.clone(),
+            dt_s: self.dt_s,
+        }
+    }
+
+    #[setter]
+    fn set_state(&mut self, state: &PlantState) {
+        self.state = state.state.clone();
+    }
+
+    /// Back to rest, battery at `battery.soc_initial`.
+    fn reset(&mut self) {
+        self.state = State::new(&self.params);
+    }
+
+    #[getter]
+    fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Simulated time [s]: steps × dt (in whole nanoseconds, as the runner counts it).
+    #[getter]
+    fn t_s(&self) -> f64 {
+        sim::ns_to_s(self.state.step * self.dt_ns)
+    }
+
+    #[getter]
+    fn speed_mps(&self) -> f64 {
+        self.state.speed_mps
+    }
+
+    #[getter]
+    fn soc(&self) -> f64 {
+        self.state.battery.soc
+    }
+}
+
+/// A prepared sweep: its description, the parameter tree its points start from, the cycle.
+/// Picklable (it pickles as what made it), so an executor can evaluate points in other
+/// processes or machines.
+#[pyclass(module = "ev_plant._model", frozen)]
+pub struct SweepJob {
+    params: Params,
+    sets: Vec<String>,
+    cycle: Cycle,
+    spec: SweepSpec,
+    base_tree: serde_yaml::Value,
+    source: String,
+}
+
+impl SweepJob {
+    fn evaluate(&self, index: usize) -> Point {
+        sweep::evaluate_point(
+            &self.spec,
+            &self.base_tree,
+            &self.source,
+            &self.cycle.cycle,
+            index,
+        )
+    }
+
+    fn output(&self, points: Vec<Point>) -> PyResult<(String, String)> {
+        let output: SweepOutput = self.spec.finish(None, points).map_err(value_error)?;
+        let json = serde_json::to_string(&output.to_json())
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok((json, sweep::to_table(&output)))
+    }
+}
+
+#[pymethods]
+impl SweepJob {
+    /// `sets` as `ev_plant sweep --set` takes them, after the parameters' own overrides.
+    #[new]
+    #[pyo3(signature = (params, sets, cycle, dt_s = 0.01, until_empty = false, objective = None))]
+    fn new(
+        params: &Params,
+        sets: Vec<String>,
+        cycle: &Cycle,
+        dt_s: f64,
+        until_empty: bool,
+        objective: Option<String>,
+    ) -> PyResult<Self> {
+        let mut all = params.overrides.clone();
+        all.extend(sets.iter().cloned());
+        let base = ParamsText {
+            label: params.label.clone(),
+            text: &params.text,
+            source: &params.text_source,
+        };
+        let (spec, base_tree, source) = SweepSpec::prepare_text(
+            &base,
+            &all,
+            &cycle.spec_name(),
+            dt_s,
+            until_empty,
+            objective.as_deref(),
+        )
+        .map_err(value_error)?;
+        // The job's own parameters are the file without overrides: they are in `all`.
+        let bare = Params {
+            overrides: Vec::new(),
+            ..params.clone()
+        };
+        Ok(Self {
+            params: bare,
+            sets: all,
+            cycle: cycle.clone(),
+            spec,
+            base_tree,
+            source,
+        })
+    }
+
+    /// Number of grid points.
+    #[getter]
+    fn points(&self) -> usize {
+        self.spec.grid_points
+    }
+
+    /// The points at `indices`, evaluated in this thread (GIL released), as a JSON list.
+    fn evaluate_json(&self, py: Python<'_>, indices: Vec<usize>) -> PyResult<String> {
+        if let Some(&i) = indices.iter().find(|&&i| i >= self.spec.grid_points) {
+            return Err(value_error(format!(
+                "index {i} is outside the grid of {} points",
+                self.spec.grid_points
+            )));
+        }
+        let points: Vec<Point> = py.detach(|| indices.iter().map(|&i| self.evaluate(i)).collect());
+        json_text(&points)
+    }
+
+    /// Every point on `workers` threads (GIL released); `(sweep JSON, table text)`.
+    fn run(&self, py: Python<'_>, workers: usize) -> PyResult<(String, String)> {
+        let n = self.spec.grid_points;
+        let workers = workers.clamp(1, n.max(1));
+        let points = py.detach(|| {
+            let next = AtomicUsize::new(0);
+            let mut slots: Vec<Option<Point>> = vec![None; n];
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..workers)
+                    .map(|_| {
+                        scope.spawn(|| {
+                            let mut done = Vec::new();
+                            loop {
+                                let i = next.fetch_add(1, Ordering::Relaxed);
+                                if i >= n {
+                                    break done;
+                                }
+                                done.push((i, self.evaluate(i)));
+                            }
+                        })
+                    })
+                    .collect();
+                for handle in handles {
+                    for (i, p) in handle.join().expect("a sweep worker panicked") {
+                        slots[i] = Some(p);
+                    }
+                }
+            });
+            slots
+                .into_iter()
+                .map(|p| p.expect("every point evaluated"))
+                .collect::<Vec<_>>()
+        });
+        self.output(points)
+    }
+
+    /// The whole result from points evaluated elsewhere: JSON lists in grid order, together
+    /// every point once. `(sweep JSON, table text)`.
+    fn finish(&self, chunks: Vec<String>) -> PyResult<(String, String)> {
+        let mut points: Vec<Point> = Vec::with_capacity(self.spec.grid_points);
+        for chunk in &chunks {
+            let part: Vec<Point> = serde_json::from_str(chunk).map_err(value_error)?;
+            points.extend(part);
+        }
+        let in_order = points.len() == self.spec.grid_points
+            && points
+                .iter()
+                .enumerate()
+                .all(|(i, p)| p.get("index").and_then(serde_json::Value::as_u64) == Some(i as u64));
+        if !in_order {
+            return Err(value_error(
+                "the evaluated points are not the grid's, each once and in order",
+            ));
+        }
+        self.output(points)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.get();
+        let class = py.get_type::<SweepJob>();
+        let args = (
+            me.params.clone(),
+            me.sets.clone(),
+            me.cycle.clone(),
+            me.spec.dt_s,
+            me.spec.until_empty,
+            me.spec.objective.clone(),
+        );
+        PyTuple::new(py, [class.into_any(), args.into_pyobject(py)?.into_any()])
+    }
+}
+
+#[pymodule]
+fn _model(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ParameterError", py.get_type::<ParameterError>())?;
+    m.add("CycleFileError", py.get_type::<CycleFileError>())?;
+    m.add("MAX_DT_S", sim::MAX_DT_S)?;
+    m.add("EMBEDDED_SAFARI", config::EMBEDDED_SAFARI)?;
+    m.add_class::<Params>()?;
+    m.add_class::<Cycle>()?;
+    m.add_class::<Plant>()?;
+    m.add_class::<PlantState>()?;
+    m.add_class::<Step>()?;
+    m.add_class::<SweepJob>()?;
+    m.add_function(wrap_pyfunction!(_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_perf, m)?)?;
+    m.add_function(wrap_pyfunction!(step_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(_restore_params, m)?)?;
+    m.add_function(wrap_pyfunction!(_restore_cycle, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,290 @@
+"""The model as a Python package (`import ev_plant`, crates/ev_py): equal to the CLI bit for bit,
+errors as Python exceptions, the GIL released, Ctrl-C answered, sweeps over executors.
+
+No DDS here; the package is installed into the test venv by scripts/setup_python.sh.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import signal
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ev_plant
+from rosgraph import REPO_ROOT, bins  # noqa: F401
+
+# A 70 s cycle with two launches and a grade: short enough for many runs, long enough to bind
+# the motor's limits.
+SHORT_PROFILE_KMH = [(0, 0.0), (5, 0.0), (20, 45.0), (30, 45.0), (40, 0.0), (45, 0.0), (55, 30.0), (65, 0.0), (70, 0.0)]
+
+
+def short_cycle_csv(path: Path) -> Path:
+    lines = ["# a short test cycle", "time_s,speed_kmh,grade_pct"]
+    for (t0, v0), (t1, v1) in zip(SHORT_PROFILE_KMH, SHORT_PROFILE_KMH[1:]):
+        for t in range(t0, t1):
+            v = v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+            lines.append(f"{t},{v},{2.0 if 20 <= t < 30 else 0.0}")
+    lines.append("70,0,0")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def cli(bins, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    run = subprocess.run([str(bins["ev_plant"]), *args], capture_output=True, text=True, timeout=600)
+    if check:
+        assert run.returncode == 0, run.stderr
+    return run
+
+
+def read_csv_columns(path: Path) -> dict:
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    # float() of the CLI's text is exactly its double (Rust writes shortest round-trip text).
+    rows = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    return {name: rows[:, i] for i, name in enumerate(header)}
+
+
+def assert_run_equals_cli(result: ev_plant.SimResult, csv_path: Path, json_path: Path) -> None:
+    summary = json.loads(json_path.read_text())
+    ours = dict(result.summary)
+    # Wall time is the one key that differs run to run.
+    ours.pop("wall_time_s")
+    summary.pop("wall_time_s")
+    assert ours == summary
+    theirs = read_csv_columns(csv_path)
+    assert list(theirs) == list(ev_plant.STEP_COLUMNS) == list(result.columns)
+    for name in ev_plant.STEP_COLUMNS:
+        # Bit for bit: equal doubles, NaN nowhere.
+        assert np.array_equal(result.columns[name], theirs[name]), name
+
+
+def test_simulate_equals_the_cli_bit_for_bit_on_wltc_3b(bins, tmp_path):
+    cli(bins, "simulate", "--cycle", "wltc_class3b", "--csv", str(tmp_path / "run.csv"), "--json", str(tmp_path / "run.json"), "-q")
+    result = ev_plant.simulate(ev_plant.Params(), ev_plant.Cycle("wltc_class3b"), dt=0.01)
+    assert result.summary["steps"] == 180000
+    assert_run_equals_cli(result, tmp_path / "run.csv", tmp_path / "run.json")
+
+
+def test_simulate_equals_the_cli_bit_for_bit_on_a_csv_cycle_with_overrides(bins, tmp_path):
+    cycle_csv = short_cycle_csv(tmp_path / "short.csv")
+    cli(bins, "simulate", "--cycle", str(cycle_csv), "--dt", "0.005", "--set", "vehicle.gear_ratio=6", "--set", "vehicle.mass_kg=1500",
+        "--csv", str(tmp_path / "run.csv"), "--json", str(tmp_path / "run.json"), "-q")
+    params = ev_plant.Params().set("vehicle.gear_ratio", 6).set(vehicle__mass_kg=1500)
+    result = ev_plant.simulate(params, ev_plant.Cycle(cycle_csv), dt=0.005)
+    assert_run_equals_cli(result, tmp_path / "run.csv", tmp_path / "run.json")
+    # The same samples from NumPy arrays give the same run (the name aside).
+    from_file = ev_plant.Cycle(cycle_csv)
+    grade_pct = np.tan(from_file.grade_rad) * 100.0
+    arrays = ev_plant.Cycle.from_arrays(from_file.time_s, from_file.speed_mps, grade_pct, name="short")
+    assert np.array_equal(arrays.speed_mps, from_file.speed_mps)
+    again = ev_plant.simulate(params, arrays, dt=0.005)
+    assert again.summary["wh_per_km"] == result.summary["wh_per_km"]
+    assert np.array_equal(again["soc"], result["soc"])
+
+
+def test_plant_step_with_the_drivers_pedals_equals_the_offline_run():
+    offline = ev_plant.simulate(cycle="wltc_class3b")
+    accelerator, brake = offline["accel_cmd"], offline["brake_cmd"]
+    plant = ev_plant.Plant(ev_plant.Params(), dt_s=0.01)
+    compared = [c for c in ev_plant.STEP_COLUMNS if c != "v_ref_mps"]
+    stepped = {c: np.empty(len(accelerator)) for c in compared}
+    for k, (a, b) in enumerate(zip(accelerator.tolist(), brake.tolist())):
+        out = plant.step(a, b)
+        for c in compared:
+            stepped[c][k] = getattr(out, c)
+    for c in compared:
+        assert np.array_equal(stepped[c], offline[c]), c
+    # step_many: the same sequence in one call.
+    many = ev_plant.Plant(ev_plant.Params(), dt_s=0.01).step_many(accelerator, brake)
+    for c in compared:
+        assert np.array_equal(many[c], offline[c]), c
+    assert np.isnan(many["v_ref_mps"]).all()
+
+
+def test_plant_state_copies_roll_the_plant_back_exactly():
+    plant = ev_plant.Plant(dt_s=0.01)
+    plant.step_many(np.full(500, 0.6), np.zeros(500))
+    saved = plant.state
+    first = plant.step_many(np.linspace(1.0, 0.0, 300), np.linspace(0.0, 0.5, 300))
+    assert plant.state.step == saved.step + 300
+    plant.state = saved
+    assert plant.t_s == saved.step * 0.01 and plant.speed_mps == saved.speed_mps
+    second = plant.step_many(np.linspace(1.0, 0.0, 300), np.linspace(0.0, 0.5, 300))
+    for c in ev_plant.STEP_COLUMNS[2:]:
+        assert np.array_equal(first[c], second[c]), c
+    # The copy is a copy: stepping on did not change it.
+    assert saved.step == 500
+
+
+def test_plant_physics_a_full_accelerator_from_rest_matches_the_envelope():
+    params = ev_plant.Params()
+    p = params.flat()
+    plant = ev_plant.Plant(params, dt_s=0.01)
+    out = plant.step(1.0, 0.0)
+    # At rest the motor gives its maximum torque; the acceleration after one step is
+    # (F_T - rolling) / (M * delta), checked against the speed after dt.
+    torque_nm = p["motor.max_torque_nm"]
+    assert out.motor_torque_nm == pytest.approx(torque_nm)
+    force_n = torque_nm * p["vehicle.gear_ratio"] * p["vehicle.transmission_efficiency"] / p["vehicle.wheel_radius_m"]
+    assert out.tractive_force_n == pytest.approx(force_n)
+    assert out.limit_motor_torque == 1.0
+    # Discharging: current positive (the model's sign), SOC below the start.
+    assert out.pack_current_a > 0 and out.soc < p["battery.soc_initial"]
+
+
+def test_sweep_equals_the_cli_json(bins, tmp_path):
+    cycle_csv = short_cycle_csv(tmp_path / "short.csv")
+    objective = "min wh_per_km subject to top_speed_kmh >= 90"
+    cli(bins, "sweep", "--cycle", str(cycle_csv), "--dt", "0.05", "--set", "vehicle.mass_kg=1500",
+        "--set", "vehicle.gear_ratio=3:9:1.5", "--set", "battery.cells_parallel=60:80:20", "--set", "road.grade_deg=0.5",
+        "--objective", objective, "--json", str(tmp_path / "sweep.json"), "-q")
+    theirs = json.loads((tmp_path / "sweep.json").read_text())
+    params = ev_plant.Params().set("vehicle.mass_kg", 1500)
+    grid = {"vehicle.gear_ratio": (3, 9, 1.5), "battery.cells_parallel": "60:80:20", "road.grade_deg": 0.5}
+    ours = ev_plant.sweep(params, grid, cycle=ev_plant.Cycle(cycle_csv), objective=objective, dt=0.05, workers=2)
+    assert ours.to_json() == theirs
+    assert len(ours.points) == 10 and ours.best["satisfied"]
+    # The same grid through an executor (other processes, the job pickled) gives the same JSON.
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        pooled = ev_plant.sweep(params, grid, cycle=ev_plant.Cycle(cycle_csv), objective=objective, dt=0.05,
+                                executor=pool, chunk_points=3)
+    assert pooled.to_json() == theirs
+    frame = ours.to_pandas()
+    assert list(frame["vehicle.gear_ratio"]) == [3.0, 3.0, 4.5, 4.5, 6.0, 6.0, 7.5, 7.5, 9.0, 9.0]
+    assert "off_cycle.time_s" in frame.columns
+
+
+def test_sweep_runs_on_a_dask_local_cluster_of_processes(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    cycle = ev_plant.Cycle(short_cycle_csv(tmp_path / "short.csv"))
+    grid = {"vehicle.gear_ratio": "4:8:2"}
+    native = ev_plant.sweep(grid=grid, cycle=cycle, objective="max gradeability_0_pct", dt=0.05)
+    # Worker processes on loopback (inside the test namespace), no dashboard.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        remote = ev_plant.sweep(grid=grid, cycle=cycle, objective="max gradeability_0_pct", dt=0.05,
+                                executor=client.get_executor(), chunk_points=1)
+        workers = client.run(lambda: __import__("os").getpid())
+    assert remote.to_json() == native.to_json()
+    assert len(set(workers.values())) == 2
+
+
+def test_parameter_errors_name_the_key_and_the_reason_as_the_cli_does(bins):
+    cases = [("vehicle.gear_rati", "8"), ("vehicle.mass_kg", "-5"), ("battery.cells_series", "7")]
+    for key, value in cases:
+        run = cli(bins, "simulate", "--set", f"{key}={value}", "-q", check=False)
+        assert run.returncode != 0
+        with pytest.raises(ev_plant.ParameterError) as caught:
+            ev_plant.Params().set(key, json.loads(value))
+        assert str(caught.value) in run.stderr, (str(caught.value), run.stderr)
+        assert isinstance(caught.value, ValueError)
+    with pytest.raises(ev_plant.ParameterError) as caught:
+        ev_plant.Params().set("vehicle.mass_kg", -5)
+    assert caught.value.key == "vehicle.mass_kg" and caught.value.reason
+    # A dict missing a key names it.
+    parameters = ev_plant.Params().to_dict()
+    del parameters["vehicle"]["mass_kg"]
+    with pytest.raises(ev_plant.ParameterError, match="vehicle.mass_kg"):
+        ev_plant.Params.from_dict(parameters)
+    # A round trip through a dict is the same vehicle.
+    assert ev_plant.Params.from_dict(ev_plant.Params().to_dict()).flat() == ev_plant.Params().flat()
+    assert ev_plant.Params.from_yaml(REPO_ROOT / "params" / "safari.yaml").flat() == ev_plant.Params().flat()
+
+
+def test_cycle_errors_name_the_line_or_sample_and_the_reason(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,speed_kmh\n0,0\n1,10\n1,12\n")
+    with pytest.raises(ev_plant.CycleFileError) as caught:
+        ev_plant.Cycle(bad)
+    assert caught.value.line == 4 and "does not increase" in caught.value.reason
+    assert f"{bad}: line 4:" in str(caught.value)
+    with pytest.raises(ev_plant.CycleFileError, match="sample 2: negative speed"):
+        ev_plant.Cycle.from_arrays([0.0, 1.0, 2.0], [0.0, 1.0, -1.0])
+    with pytest.raises(ev_plant.CycleFileError, match="not a built-in cycle"):
+        ev_plant.Cycle("wltc_class9")
+
+
+def test_nan_pedals_raise_and_leave_the_plant_as_it_was():
+    plant = ev_plant.Plant()
+    plant.step(0.5, 0.0)
+    with pytest.raises(ValueError, match="accelerator is NaN"):
+        plant.step(math.nan, 0.0)
+    accelerator = np.full(10, 0.5)
+    accelerator[7] = np.nan
+    with pytest.raises(ValueError, match="accelerator at index 7 is NaN"):
+        plant.step_many(accelerator, np.zeros(10))
+    with pytest.raises(ValueError, match="one length"):
+        plant.step_many(np.zeros(3), np.zeros(4))
+    assert plant.state.step == 1
+    with pytest.raises(ValueError, match="dt_s must be in"):
+        ev_plant.Plant(dt_s=0.5)
+
+
+def test_the_gil_is_released_while_simulate_runs():
+    started, finished = threading.Event(), threading.Event()
+
+    def long_run():
+        started.set()
+        ev_plant.simulate(laps=300, columns=False)
+        finished.set()
+
+    worker = threading.Thread(target=long_run)
+    worker.start()
+    started.wait()
+    # With the GIL held through the run this thread could not tick until the run returned.
+    ticks = 0
+    while ticks < 20 and not finished.is_set():
+        time.sleep(0.001)
+        ticks += 1
+    ran_alongside = not finished.is_set()
+    worker.join()
+    assert ran_alongside and ticks == 20
+
+
+def test_ctrl_c_interrupts_a_long_simulate(venv_python):
+    script = (
+        "import sys, ev_plant\n"
+        "print('started', flush=True)\n"
+        "ev_plant.simulate(laps=100000, columns=False)\n"
+        "print('finished', flush=True)\n"
+    )
+    child = subprocess.Popen([str(venv_python), "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == "started"
+        time.sleep(0.5)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert "finished" not in out
+    assert "KeyboardInterrupt" in err, err
+    # 100000 laps would be 18 000 000 000 steps: it stopped long before.
+    assert "simulate stopped after" in err or child.returncode == -signal.SIGINT
+
+
+def test_perf_gives_the_summarys_performance_keys():
+    result = ev_plant.simulate(cycle="wltc_class1", columns=False)
+    tests = ev_plant.perf(cycle="wltc_class1")
+    for key, value in tests.items():
+        assert result.summary[key] == value, key
+    assert tests["top_speed_limit"] == "motor_power"
+
+
+def test_params_cycles_and_jobs_pickle_for_other_processes(tmp_path):
+    params = ev_plant.Params().set(vehicle__gear_ratio=7)
+    cycle = ev_plant.Cycle(short_cycle_csv(tmp_path / "short.csv"))
+    assert pickle.loads(pickle.dumps(params)).flat() == params.flat()
+    assert np.array_equal(pickle.loads(pickle.dumps(cycle)).speed_mps, cycle.speed_mps)
+    assert pickle.loads(pickle.dumps(params)).overrides == ["vehicle.gear_ratio=7"]
