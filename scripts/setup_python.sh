@@ -197,7 +197,8 @@ else
     mkdir -p "$LOG_DIR"
     logged "$LOG_DIR/pip-py.log" "$PY" -m pip install --disable-pip-version-check --no-input -r "$REQ_PY"
     export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$REPO/target}"
-    logged "$LOG_DIR/model-wheel.log" "$PY" -m pip install --disable-pip-version-check --no-input \
+    # The build backend runs the venv's maturin by name.
+    logged "$LOG_DIR/model-wheel.log" env PATH="$VENV/bin:$PATH" "$PY" -m pip install --disable-pip-version-check --no-input \
         --force-reinstall --no-deps --no-build-isolation "$REPO/crates/ev_py"
     echo "$PY_HASH" >"$PY_STAMP"
     stage_done "built and installed the ev_plant model package (crates/ev_py) into $VENV"

@@ -288,3 +288,29 @@ def test_params_cycles_and_jobs_pickle_for_other_processes(tmp_path):
     assert pickle.loads(pickle.dumps(params)).flat() == params.flat()
     assert np.array_equal(pickle.loads(pickle.dumps(cycle)).speed_mps, cycle.speed_mps)
     assert pickle.loads(pickle.dumps(params)).overrides == ["vehicle.gear_ratio=7"]
+
+
+def load_example(name: str):
+    import importlib.util
+
+    path = REPO_ROOT / "crates" / "ev_py" / "examples" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_pd_closed_loop_example_follows_wltc_class1():
+    result = load_example("pd_closed_loop").run("wltc_class1")
+    # A PD without feed-forward lags the launches by a few km/h; the energy is the model driver's
+    # within a few per cent (same vehicle, same trace).
+    assert result["max_speed_error_kmh"] < 8.0
+    model = ev_plant.simulate(cycle="wltc_class1", columns=False).summary
+    assert abs(result["wh_per_km"] / model["wh_per_km"] - 1.0) < 0.05
+
+
+@pytest.mark.dds
+def test_the_rclpy_controller_example_holds_its_cruise_speed_against_the_in_process_plant():
+    speed_mps = load_example("rclpy_controller_in_process").settle(60.0)
+    # Proportional control: it settles below the 50 km/h target by demand / gain (≈ 2 km/h).
+    assert 45.0 / 3.6 < speed_mps < 50.0 / 3.6

@@ -3,7 +3,9 @@
 #
 # A notebook-style study (cells marked `# %%`; run it as a script or open it in Jupyter/VS Code):
 # sweep the gear ratio on the safari park cycle, look at consumption, acceleration, top speed and
-# gradeability, and pick the ratio with the least energy that still reaches 80 km/h.
+# gradeability, and pick the ratio that climbs best while still reaching 80 km/h. (With the
+# constant motor and inverter efficiencies of params/safari.yaml the consumption hardly moves
+# with the ratio; an efficiency map, README "Beyond the paper", makes it matter.)
 #
 #     pip install ./crates/ev_py pandas matplotlib
 #     python crates/ev_py/examples/gear_ratio_study.py [OUT_DIR]
@@ -27,7 +29,7 @@ result = ev_plant.sweep(
     ev_plant.Params(),
     {"vehicle.gear_ratio": (3, 10, 0.25)},
     cycle="safari_park",
-    objective="min wh_per_km subject to top_speed_kmh >= 80",
+    objective="max gradeability_0_pct subject to top_speed_kmh >= 80",
 )
 print(result.best["why"])
 table = result.to_pandas()
@@ -47,8 +49,8 @@ for ax, (column, label) in zip(
     ax.grid(True, alpha=0.3)
 axes[1, 0].set_xlabel("gear ratio")
 axes[1, 1].set_xlabel("gear ratio")
-axes[0, 1].axhline(80, color="grey", linestyle=":")
-figure.suptitle(f"Safari vehicle on safari_park: best ratio {best_ratio} (min Wh/km, top speed >= 80 km/h)")
+axes[1, 0].axhline(80, color="grey", linestyle=":")  # the top-speed constraint
+figure.suptitle(f"Safari vehicle on safari_park: best ratio {best_ratio} (max gradeability, top speed >= 80 km/h)")
 figure.tight_layout()
 figure.savefig(out_dir / "gear_ratio_study.png", dpi=120)
 

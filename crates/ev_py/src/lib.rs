@@ -80,43 +80,21 @@ fn f64_bytes<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyByteArray> {
     PyByteArray::new(py, &bytes)
 }
 
-/// Little-endian `f64` bytes (what `numpy.ascontiguousarray(x, '<f8').tobytes()` gives).
-fn f64_values(name: &str, bytes: &[u8]) -> PyResult<Vec<f64>> {
-    if bytes.len() % 8 != 0 {
-        return Err(value_error(format!(
-            "{name}: {} bytes is not a whole number of float64",
-            bytes.len()
-        )));
-    }
-    Ok(bytes
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect())
-}
-
-/// Step columns gathered row by row, handed out column by column (`[column][step]`).
-#[derive(Default)]
-struct Columns {
-    rows: Vec<[f64; STEP_COLUMNS.len()]>,
-}
-
-impl Columns {
-    fn with_capacity(steps: usize) -> Self {
-        Self {
-            rows: Vec::with_capacity(steps),
-        }
-    }
-
-    fn column_major(&self) -> Vec<f64> {
-        let n = self.rows.len();
-        let mut out = vec![0.0; n * STEP_COLUMNS.len()];
-        for (k, row) in self.rows.iter().enumerate() {
-            for (c, &v) in row.iter().enumerate() {
-                out[c * n + k] = v;
+/// Step rows as one bytearray of float64 columns (`[column][step]`), transposed in place.
+fn columns_bytearray<'py>(
+    py: Python<'py>,
+    rows: &[[f64; STEP_COLUMNS.len()]],
+) -> PyResult<Bound<'py, PyByteArray>> {
+    let n = rows.len();
+    PyByteArray::new_with(py, n * STEP_COLUMNS.len() * 8, |bytes| {
+        for (k, row) in rows.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                let at = (c * n + k) * 8;
+                bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
             }
         }
-        out
-    }
+        Ok(())
+    })
 }
 
 /// A vehicle's parameters: a parameter file's text and the `KEY=VALUE` overrides laid over it,
@@ -488,15 +466,15 @@ fn _simulate<'py>(
         ..RunOptions::default()
     };
     let (params, cycle) = (&params.params, &cycle.cycle);
-    let (result, table, wall_time_s, pending) = py.detach(|| {
+    let (result, rows, wall_time_s, pending) = py.detach(|| {
         let mut pending = None;
         let started = Instant::now();
-        let mut table = Columns::default();
+        let mut rows = Vec::new();
         let result = if columns {
             let expected = (cycle.duration_s() / dt_s).ceil() * f64::from(laps);
-            table = Columns::with_capacity(if until_empty { 0 } else { expected as usize });
+            rows.reserve(if until_empty { 0 } else { expected as usize });
             sim::drive_with(params, cycle, &options, |r: &Record| {
-                table.rows.push(r.values());
+                rows.push(r.values());
                 if signal_pending(r.state.step, &mut pending) {
                     ControlFlow::Break(())
                 } else {
@@ -512,14 +490,17 @@ fn _simulate<'py>(
                 }
             })
         };
-        (result, table, started.elapsed().as_secs_f64(), pending)
+        (result, rows, started.elapsed().as_secs_f64(), pending)
     });
     let drive = result.map_err(|e| run_error(e, pending))?;
     let mut summary = drive.summary(params, cycle);
     summary.wall_time_s = wall_time_s;
-    let steps = table.rows.len();
-    let bytes = columns.then(|| f64_bytes(py, &table.column_major()));
-    Ok((json_text(&summary)?, bytes, steps))
+    let bytes = if columns {
+        Some(columns_bytearray(py, &rows)?)
+    } else {
+        None
+    };
+    Ok((json_text(&summary)?, bytes, rows.len()))
 }
 
 /// The standard performance tests (the flat `accel_0_50_s`, `top_speed_kmh`, … keys of a
@@ -720,48 +701,60 @@ impl Plant {
         })
     }
 
-    /// Steps for whole pedal sequences (float64 bytes, equal lengths; grade optional), the GIL
-    /// released. Every value is checked before the first step (a bad one changes nothing).
-    /// Returns the step columns as float64 bytes `[column][step]`.
-    #[pyo3(signature = (accelerator, brake, grade_rad = None))]
-    fn _step_many<'py>(
+    /// Steps for whole pedal sequences, the GIL released, written into `out`. The arguments
+    /// are the addresses of C-contiguous float64 arrays (`numpy.ndarray.ctypes.data`): `n`
+    /// values each (`grade_addr` 0: no grade) and `out` of `[column][step]`, `n` columns of
+    /// [`STEP_COLUMNS`]. Private to `ev_plant.Plant.step_many`, which makes those arrays and
+    /// holds them for the call: the limited API of CPython 3.10 has no buffer protocol, and
+    /// copying the columns through bytes would cost more than the steps. Every input is
+    /// checked before the first step (a bad one changes nothing).
+    fn _step_many_into(
         &mut self,
-        py: Python<'py>,
-        accelerator: &[u8],
-        brake: &[u8],
-        grade_rad: Option<&[u8]>,
-    ) -> PyResult<Bound<'py, PyByteArray>> {
-        let accelerator = f64_values("accelerator", accelerator)?;
-        let brake = f64_values("brake", brake)?;
-        let grade = match grade_rad {
-            Some(g) => f64_values("grade_rad", g)?,
-            None => vec![0.0; accelerator.len()],
+        py: Python<'_>,
+        accelerator_addr: usize,
+        brake_addr: usize,
+        grade_addr: usize,
+        n: usize,
+        out_addr: usize,
+    ) -> PyResult<()> {
+        let aligned = |addr: usize| addr != 0 && addr % std::mem::align_of::<f64>() == 0;
+        if !(aligned(accelerator_addr)
+            && aligned(brake_addr)
+            && aligned(out_addr)
+            && (grade_addr == 0 || aligned(grade_addr)))
+        {
+            return Err(value_error("step_many: arrays must be aligned float64"));
+        }
+        // SAFETY: the caller (ev_plant.Plant.step_many) passes live, aligned, C-contiguous
+        // float64 arrays of these lengths and keeps them referenced until this returns; `out`
+        // is a fresh array no other code holds.
+        let (accelerator, brake, grade, out) = unsafe {
+            (
+                std::slice::from_raw_parts(accelerator_addr as *const f64, n),
+                std::slice::from_raw_parts(brake_addr as *const f64, n),
+                (grade_addr != 0).then(|| std::slice::from_raw_parts(grade_addr as *const f64, n)),
+                std::slice::from_raw_parts_mut(out_addr as *mut f64, n * STEP_COLUMNS.len()),
+            )
         };
-        if brake.len() != accelerator.len() || grade.len() != accelerator.len() {
-            return Err(value_error(format!(
-                "accelerator, brake and grade_rad must have one length: {}, {}, {}",
-                accelerator.len(),
-                brake.len(),
-                grade.len()
-            )));
-        }
         for (name, values) in [
-            ("accelerator", &accelerator),
-            ("brake", &brake),
-            ("grade_rad", &grade),
+            ("accelerator", Some(accelerator)),
+            ("brake", Some(brake)),
+            ("grade_rad", grade),
         ] {
-            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                check_input(name, values[i], Some(i))?;
+            if let Some(i) = values.and_then(|v| v.iter().position(|x| !x.is_finite())) {
+                check_input(name, values.expect("checked")[i], Some(i))?;
             }
         }
-        let table = py.detach(|| {
-            let mut table = Columns::with_capacity(accelerator.len());
-            for ((&a, &b), &g) in accelerator.iter().zip(&brake).zip(&grade) {
-                table.rows.push(self.advance(a, b, g));
+        py.detach(|| {
+            for k in 0..n {
+                let g = grade.map_or(0.0, |g| g[k]);
+                let row = self.advance(accelerator[k], brake[k], g);
+                for (c, v) in row.into_iter().enumerate() {
+                    out[c * n + k] = v;
+                }
             }
-            table.column_major()
         });
-        Ok(f64_bytes(py, &table))
+        Ok(())
     }
 
     /// A copy of the whole state; assign one back to roll the plant back to it.

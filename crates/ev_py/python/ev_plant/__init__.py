@@ -353,11 +353,11 @@ def perf(params: Optional[Params] = None, cycle: Union[Cycle, str, None] = None,
     return json.loads(_model._perf(params._native, _cycle(cycle)._native, dt))
 
 
-def _float64_bytes(name: str, values: Any) -> bytes:
-    array = np.ascontiguousarray(values, dtype="<f8")
+def _float64_array(name: str, values: Any) -> np.ndarray:
+    array = np.ascontiguousarray(values, dtype=np.float64)
     if array.ndim != 1:
         raise ValueError(f"{name} must be one-dimensional, got shape {array.shape}")
-    return array.tobytes()
+    return array
 
 
 class Plant(_model.Plant):
@@ -383,11 +383,18 @@ class Plant(_model.Plant):
         """Step through whole pedal sequences (arrays of one length, grade [rad] optional);
         returns ``{column: array}``. Every value is checked first: a NaN raises ``ValueError``
         naming its index and leaves the plant as it was."""
-        a = _float64_bytes("accelerator", accelerator)
-        b = _float64_bytes("brake", brake)
-        g = None if grade_rad is None else _float64_bytes("grade_rad", grade_rad)
-        data = self._step_many(a, b, g)
-        return _columns(data, len(a) // 8)
+        a = _float64_array("accelerator", accelerator)
+        b = _float64_array("brake", brake)
+        g = None if grade_rad is None else _float64_array("grade_rad", grade_rad)
+        if len(b) != len(a) or (g is not None and len(g) != len(a)):
+            lengths = [len(a), len(b)] + ([] if g is None else [len(g)])
+            raise ValueError(f"accelerator, brake and grade_rad must have one length, got {lengths}")
+        n = len(a)
+        # Native byte order float64, C-contiguous: what the native loop writes.
+        out = np.empty((len(STEP_COLUMNS), n), dtype=np.float64)
+        # a, b, g and out stay referenced here for the whole call.
+        self._step_many_into(a.ctypes.data, b.ctypes.data, 0 if g is None else g.ctypes.data, n, out.ctypes.data)
+        return {name: out[i] for i, name in enumerate(STEP_COLUMNS)}
 
 
 def _sweep_chunk(job: SweepJob, indices: list) -> str:
