@@ -433,7 +433,7 @@ fn run_error(e: RunError, pending: Option<PyErr>) -> PyErr {
 
 /// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL.
 fn signal_pending(steps: u64, pending: &mut Option<PyErr>) -> bool {
-    if steps % SIGNAL_CHECK_STEPS != 0 {
+    if !steps.is_multiple_of(SIGNAL_CHECK_STEPS) {
         return false;
     }
     if let Err(e) = Python::attach(|py| py.check_signals()) {
@@ -717,7 +717,7 @@ impl Plant {
         n: usize,
         out_addr: usize,
     ) -> PyResult<()> {
-        let aligned = |addr: usize| addr != 0 && addr % std::mem::align_of::<f64>() == 0;
+        let aligned = |addr: usize| addr != 0 && addr.is_multiple_of(std::mem::align_of::<f64>());
         if !(aligned(accelerator_addr)
             && aligned(brake_addr)
             && aligned(out_addr)
