@@ -6,7 +6,9 @@
 //! - [`route`]: grade along the road, by distance driven.
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
+//! - [`catalog`]: every parameter key with its unit and description.
 
+pub mod catalog;
 pub mod config;
 pub mod cycle;
 pub mod model;
