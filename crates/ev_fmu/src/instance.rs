@@ -1,0 +1,561 @@
+//! One FMU instance in safe Rust: parameters, inputs, the plant's state and FMI's modes. The C
+//! entry points (`ffi`) only translate pointers into calls of these methods.
+
+use ev_model::config;
+use ev_model::model::{self, driver, DriverState, Inputs, Limits, Outputs, Params, State};
+use ev_model::sim::{step_ns, MAX_DT_S};
+use serde_yaml::Value;
+
+use crate::description::NODE_NAME;
+use crate::variables::{
+    variables, ModelKind, Role, Sample, Variable, FLAGS, INPUTS, INPUT_ACCELERATOR, INPUT_BRAKE,
+    INPUT_GRADE, INPUT_REFERENCE, OUTPUTS,
+};
+
+/// FMI's modes that matter here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Instantiated,
+    Initialization,
+    Stepping,
+    Terminated,
+}
+
+/// A communication point may differ from the FMU's own time by rounding only [ns].
+const TIME_TOLERANCE_NS: i64 = 1000;
+
+/// Everything a step reads or changes: what fmi2GetFMUstate saves.
+#[derive(Debug, Clone)]
+pub struct Core {
+    /// The model parameters as set (validated into `params` when they are used).
+    tree: Value,
+    params: Params,
+    prepared: model::Prepared,
+    pedal_scales: model::PedalScales,
+    driver_gain: f64,
+    dt_s: f64,
+    dt_ns: i64,
+    reference_mode: bool,
+    inputs: [f64; 4],
+    state: State,
+    driver: DriverState,
+    last: Outputs,
+    start_ns: i64,
+    /// Time since the start [ns], counted as the offline runner counts it.
+    elapsed_ns: i64,
+}
+
+impl Core {
+    fn new(params: Params) -> Self {
+        let tree = serde_yaml::to_value(&params).expect("parameters serialize");
+        let mut core = Self {
+            tree,
+            prepared: model::Prepared::new(&params, crate::variables::DEFAULT_STEP_S),
+            pedal_scales: params.pedal_scales(),
+            driver_gain: 0.0,
+            dt_s: crate::variables::DEFAULT_STEP_S,
+            dt_ns: step_ns(crate::variables::DEFAULT_STEP_S) as i64,
+            reference_mode: false,
+            inputs: [0.0; 4],
+            state: State::new(&params),
+            driver: DriverState::default(),
+            last: Outputs::default(),
+            start_ns: 0,
+            elapsed_ns: 0,
+            params,
+        };
+        core.rest_outputs();
+        core
+    }
+
+    /// The per-run constants of `params` and `dt_s`, as the offline runner computes them.
+    fn prepare(&mut self) {
+        self.prepared = model::Prepared::new(&self.params, self.dt_s);
+        self.pedal_scales = self.params.pedal_scales();
+        self.driver_gain =
+            model::low_pass_gain(self.dt_s, self.params.driver.derivative_filter_tau_s);
+    }
+
+    /// Outputs of a plant at rest before its first step: SOC, rest voltage, SOC limits.
+    fn rest_outputs(&mut self) {
+        let b = &self.params.battery;
+        let mut out = Outputs {
+            soc: self.state.battery.soc,
+            limits: Limits::at_soc(self.state.battery.soc, b),
+            ..Outputs::default()
+        };
+        out.battery.pack_voltage_v =
+            self.state.cell_rest_voltage_v(&self.params) * f64::from(b.cells_series);
+        self.last = out;
+    }
+
+    fn step_once(&mut self) {
+        let inputs = if self.reference_mode {
+            let pedals = driver::command(
+                &self.params.driver,
+                &self.pedal_scales,
+                &mut self.driver,
+                self.inputs[INPUT_REFERENCE],
+                self.state.speed_mps,
+                self.dt_s,
+                self.driver_gain,
+            );
+            Inputs {
+                accelerator: pedals.accelerator,
+                brake: pedals.brake,
+                grade_rad: self.inputs[INPUT_GRADE],
+            }
+        } else {
+            Inputs {
+                accelerator: self.inputs[INPUT_ACCELERATOR],
+                brake: self.inputs[INPUT_BRAKE],
+                grade_rad: self.inputs[INPUT_GRADE],
+            }
+        };
+        self.last = model::step_prepared(&self.params, &self.prepared, &mut self.state, &inputs);
+    }
+}
+
+/// The slot of a model key (or of one entry of a list key) in a parameter tree.
+fn slot<'a>(tree: &'a mut Value, key: &str, index: Option<usize>) -> Option<&'a mut Value> {
+    let mut node = tree;
+    for part in key.split('.') {
+        node = node.get_mut(part)?;
+    }
+    match index {
+        Some(i) => node.as_sequence_mut()?.get_mut(i),
+        None => Some(node),
+    }
+}
+
+/// [`slot`] to read.
+fn slot_ref<'a>(tree: &'a Value, key: &str, index: Option<usize>) -> Option<&'a Value> {
+    let mut node = tree;
+    for part in key.split('.') {
+        node = node.get(part)?;
+    }
+    match index {
+        Some(i) => node.as_sequence()?.get(i),
+        None => Some(node),
+    }
+}
+
+/// A refused call: the message the logger gets.
+pub type Refusal = String;
+
+/// One instance.
+pub struct Instance {
+    pub name: String,
+    pub mode: Mode,
+    vars: Vec<Variable>,
+    /// The parameters of resources/params.yaml: what fmi2Reset returns to.
+    base: Params,
+    core: Core,
+    /// Parameters set since the last validation.
+    dirty: bool,
+}
+
+impl Instance {
+    /// An instance of the parameter set in `params_text` (resources/params.yaml).
+    pub fn new(name: &str, params_text: &str, source: &str) -> Result<Self, Refusal> {
+        let tree =
+            config::node_parameters(params_text, source, NODE_NAME).map_err(|e| e.to_string())?;
+        let base = config::params_from_tree(tree, source).map_err(|e| e.to_string())?;
+        Ok(Self {
+            name: name.to_string(),
+            mode: Mode::Instantiated,
+            vars: variables(&base),
+            core: Core::new(base.clone()),
+            base,
+            dirty: false,
+        })
+    }
+
+    pub fn variables(&self) -> &[Variable] {
+        &self.vars
+    }
+
+    /// fmi2Reset: the instance as fmi2Instantiate left it.
+    pub fn reset(&mut self) {
+        self.core = Core::new(self.base.clone());
+        self.mode = Mode::Instantiated;
+        self.dirty = false;
+    }
+
+    pub fn setup_experiment(&mut self, start_time_s: f64) -> Result<(), Refusal> {
+        if self.mode != Mode::Instantiated {
+            return Err("fmi2SetupExperiment: only before fmi2EnterInitializationMode".into());
+        }
+        if !start_time_s.is_finite() {
+            return Err(format!(
+                "fmi2SetupExperiment: start time {start_time_s} s is not finite"
+            ));
+        }
+        self.core.start_ns = (start_time_s * 1e9).round() as i64;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<(), Refusal> {
+        if self.mode != Mode::Instantiated {
+            return Err(
+                "fmi2EnterInitializationMode: only after fmi2Instantiate or fmi2Reset".into(),
+            );
+        }
+        self.mode = Mode::Initialization;
+        Ok(())
+    }
+
+    /// Validates every parameter as set and starts the plant at rest.
+    pub fn exit_initialization(&mut self) -> Result<(), Refusal> {
+        if self.mode != Mode::Initialization {
+            return Err("fmi2ExitInitializationMode: only in initialization mode".into());
+        }
+        let c = &mut self.core;
+        if !(c.dt_s > 0.0 && c.dt_s <= MAX_DT_S) {
+            return Err(format!("dt_s must be in (0, {MAX_DT_S}] s, got {}", c.dt_s));
+        }
+        c.dt_ns = step_ns(c.dt_s) as i64;
+        if self.dirty {
+            c.params = validated(&c.tree)?;
+            self.dirty = false;
+        }
+        c.prepare();
+        c.state = State::new(&c.params);
+        c.driver = DriverState::default();
+        c.elapsed_ns = 0;
+        c.rest_outputs();
+        self.mode = Mode::Stepping;
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Result<(), Refusal> {
+        if self.mode != Mode::Stepping {
+            return Err("fmi2Terminate: only while stepping".into());
+        }
+        self.mode = Mode::Terminated;
+        Ok(())
+    }
+
+    fn var(&self, vr: u32, type_name: &str) -> Result<&Variable, Refusal> {
+        let v = self
+            .vars
+            .get(vr as usize)
+            .ok_or_else(|| format!("no variable has value reference {vr}"))?;
+        if v.type_name() != type_name {
+            return Err(format!(
+                "{} (value reference {vr}) is {}, not {type_name}",
+                v.name,
+                v.type_name()
+            ));
+        }
+        Ok(v)
+    }
+
+    pub fn get_real(&self, vr: u32) -> Result<f64, Refusal> {
+        let v = self.var(vr, "Real")?;
+        let c = &self.core;
+        Ok(match &v.role {
+            Role::Input(i) => c.inputs[*i],
+            Role::Output(i) => (OUTPUTS[*i].read)(&Sample {
+                outputs: &c.last,
+                state: &c.state,
+            }),
+            Role::Step => c.dt_s,
+            Role::Model { key, index, .. } => slot_ref(&c.tree, key, *index)
+                .and_then(|s| s.as_f64())
+                .ok_or_else(|| format!("{}: not a number", v.name))?,
+            _ => unreachable!("Real roles only"),
+        })
+    }
+
+    pub fn get_integer(&self, vr: u32) -> Result<i32, Refusal> {
+        let v = self
+            .vars
+            .get(vr as usize)
+            .ok_or_else(|| format!("no variable has value reference {vr}"))?;
+        let Role::Model {
+            key, index, kind, ..
+        } = &v.role
+        else {
+            return Err(format!(
+                "{} (value reference {vr}) is not an Integer",
+                v.name
+            ));
+        };
+        let value = slot_ref(&self.core.tree, key, *index)
+            .cloned()
+            .unwrap_or(Value::Null);
+        match (kind, value) {
+            (ModelKind::Integer, Value::Number(n)) => n
+                .as_i64()
+                .and_then(|n| i32::try_from(n).ok())
+                .ok_or_else(|| format!("{}: {n} is not a 32-bit integer", v.name)),
+            (ModelKind::Choice(choices), Value::String(s)) => choices
+                .iter()
+                .position(|c| *c == s)
+                .map(|i| i as i32 + 1)
+                .ok_or_else(|| format!("{}: `{s}` is none of {choices:?}", v.name)),
+            _ => Err(format!(
+                "{} (value reference {vr}) is not an Integer",
+                v.name
+            )),
+        }
+    }
+
+    pub fn get_boolean(&self, vr: u32) -> Result<bool, Refusal> {
+        let v = self.var(vr, "Boolean")?;
+        Ok(match &v.role {
+            Role::Flag(i) => (FLAGS[*i].read)(&self.core.last.limits),
+            Role::ReferenceMode => self.core.reference_mode,
+            _ => unreachable!("Boolean roles only"),
+        })
+    }
+
+    /// May a parameter change now? Fixed ones only before initialization ends.
+    fn settable(&self, v: &Variable) -> Result<(), Refusal> {
+        let fixed = match &v.role {
+            Role::Input(_) => false,
+            Role::Output(_) | Role::Flag(_) => {
+                return Err(format!("{} is an output: it cannot be set", v.name))
+            }
+            Role::Step | Role::ReferenceMode => true,
+            Role::Model { tunable, .. } => !tunable,
+        };
+        match self.mode {
+            Mode::Instantiated | Mode::Initialization => Ok(()),
+            Mode::Stepping if !fixed => Ok(()),
+            Mode::Stepping => Err(format!(
+                "{} is a fixed parameter: set it before fmi2ExitInitializationMode",
+                v.name
+            )),
+            Mode::Terminated => Err(format!("{}: the instance is terminated", v.name)),
+        }
+    }
+
+    /// Set a model key; while stepping the whole set is validated at once and the change
+    /// refused (nothing changed) if it fails.
+    fn set_model(&mut self, key: &str, index: Option<usize>, value: Value) -> Result<(), Refusal> {
+        let mut tree = self.core.tree.clone();
+        let s = slot(&mut tree, key, index).ok_or_else(|| format!("{key}: no such parameter"))?;
+        *s = value;
+        if self.mode == Mode::Stepping {
+            let params = validated(&tree)?;
+            self.core.params = params;
+            self.core.prepare();
+        } else {
+            self.dirty = true;
+        }
+        self.core.tree = tree;
+        Ok(())
+    }
+
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), Refusal> {
+        let v = self.var(vr, "Real")?.clone();
+        self.settable(&v)?;
+        match &v.role {
+            Role::Input(i) => {
+                if !value.is_finite() {
+                    return Err(format!(
+                        "input {} must be a finite number, got {value}",
+                        INPUTS[*i].name
+                    ));
+                }
+                self.core.inputs[*i] = value;
+                Ok(())
+            }
+            Role::Step => {
+                self.core.dt_s = value;
+                Ok(())
+            }
+            Role::Model { key, index, .. } => self.set_model(key, *index, Value::from(value)),
+            _ => unreachable!("Real roles only"),
+        }
+    }
+
+    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), Refusal> {
+        let v = self
+            .vars
+            .get(vr as usize)
+            .cloned()
+            .ok_or_else(|| format!("no variable has value reference {vr}"))?;
+        self.settable(&v)?;
+        match &v.role {
+            Role::Model {
+                key,
+                index,
+                kind: ModelKind::Integer,
+                ..
+            } => self.set_model(key, *index, Value::from(i64::from(value))),
+            Role::Model {
+                key,
+                index,
+                kind: ModelKind::Choice(choices),
+                ..
+            } => {
+                let choice = usize::try_from(value)
+                    .ok()
+                    .and_then(|n| n.checked_sub(1))
+                    .and_then(|i| choices.get(i))
+                    .ok_or_else(|| {
+                        format!(
+                            "{key}: {value} is no value of the enumeration (1..={} for {choices:?})",
+                            choices.len()
+                        )
+                    })?;
+                self.set_model(key, *index, Value::from(*choice))
+            }
+            _ => Err(format!(
+                "{} (value reference {vr}) is not an Integer",
+                v.name
+            )),
+        }
+    }
+
+    pub fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), Refusal> {
+        let v = self.var(vr, "Boolean")?.clone();
+        self.settable(&v)?;
+        self.core.reference_mode = value;
+        Ok(())
+    }
+
+    /// fmi2DoStep: as many internal steps of `dt_s` as `step_s` holds, inputs held over them.
+    pub fn do_step(&mut self, current_s: f64, step_s: f64) -> Result<(), Refusal> {
+        if self.mode != Mode::Stepping {
+            return Err("fmi2DoStep: only after fmi2ExitInitializationMode".into());
+        }
+        let c = &mut self.core;
+        if !(step_s.is_finite() && current_s.is_finite() && step_s > 0.0) {
+            return Err(format!(
+                "fmi2DoStep: communication step {step_s} s at {current_s} s: both must be finite, the step > 0"
+            ));
+        }
+        let now_ns = c.start_ns + c.elapsed_ns;
+        let at_ns = (current_s * 1e9).round() as i64;
+        if (at_ns - now_ns).abs() > TIME_TOLERANCE_NS {
+            return Err(format!(
+                "fmi2DoStep: communication point {current_s} s is not the FMU's time {} s",
+                now_ns as f64 * 1e-9
+            ));
+        }
+        // Time counts whole nanoseconds (as the offline runner does); the importer's step may
+        // carry its own rounding.
+        let step_ns_count = (step_s * 1e9).round() as i64;
+        if step_ns_count % c.dt_ns != 0 {
+            return Err(format!(
+                "fmi2DoStep: communication step {step_s} s is not a whole multiple of dt_s = {} s",
+                c.dt_s
+            ));
+        }
+        for _ in 0..step_ns_count / c.dt_ns {
+            c.step_once();
+        }
+        c.elapsed_ns += step_ns_count;
+        Ok(())
+    }
+
+    pub fn snapshot(&self) -> Box<(Core, Mode, bool)> {
+        Box::new((self.core.clone(), self.mode, self.dirty))
+    }
+
+    pub fn restore(&mut self, snapshot: &(Core, Mode, bool)) {
+        self.core = snapshot.0.clone();
+        self.mode = snapshot.1;
+        self.dirty = snapshot.2;
+    }
+}
+
+/// The parameter tree as [`Params`], with the first refused key and why.
+fn validated(tree: &Value) -> Result<Params, Refusal> {
+    config::params_from_tree(tree.clone(), "FMU parameters").map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::description::params_file;
+
+    fn instance() -> Instance {
+        let params = config::load(None, NODE_NAME, &[]).unwrap();
+        Instance::new("test", &params_file(&params), "params.yaml").unwrap()
+    }
+
+    fn vr(inst: &Instance, name: &str) -> u32 {
+        inst.variables()
+            .iter()
+            .position(|v| v.name == name)
+            .unwrap() as u32
+    }
+
+    fn started() -> Instance {
+        let mut inst = instance();
+        inst.setup_experiment(0.0).unwrap();
+        inst.enter_initialization().unwrap();
+        inst.exit_initialization().unwrap();
+        inst
+    }
+
+    #[test]
+    fn a_parameter_file_round_trips_through_the_resources_text() {
+        let params = config::load(None, NODE_NAME, &[]).unwrap();
+        let inst = instance();
+        assert_eq!(inst.base, params);
+        let mass = inst.get_real(vr(&inst, "vehicle.mass_kg")).unwrap();
+        assert_eq!(mass, params.vehicle.mass_kg);
+        assert_eq!(inst.get_integer(vr(&inst, "battery.model")).unwrap(), 1);
+    }
+
+    #[test]
+    fn a_full_accelerator_for_one_second_moves_the_vehicle_as_a_hundred_model_steps_do() {
+        let mut inst = started();
+        inst.set_real(vr(&inst, "accelerator"), 1.0).unwrap();
+        inst.do_step(0.0, 1.0).unwrap();
+        let params = config::load(None, NODE_NAME, &[]).unwrap();
+        let mut state = State::new(&params);
+        let inputs = Inputs {
+            accelerator: 1.0,
+            ..Inputs::default()
+        };
+        for _ in 0..100 {
+            model::step(&params, &mut state, &inputs, 0.01);
+        }
+        assert_eq!(
+            inst.get_real(vr(&inst, "speed_mps")).unwrap(),
+            state.speed_mps
+        );
+        assert!(state.speed_mps > 1.0);
+    }
+
+    #[test]
+    fn a_step_that_is_not_a_multiple_of_dt_is_refused_and_changes_nothing() {
+        let mut inst = started();
+        let err = inst.do_step(0.0, 0.015).unwrap_err();
+        assert!(err.contains("not a whole multiple of dt_s"), "{err}");
+        inst.do_step(0.0, 0.01).unwrap();
+    }
+
+    #[test]
+    fn a_bad_parameter_is_refused_at_initialization_naming_the_key() {
+        let mut inst = instance();
+        inst.enter_initialization().unwrap();
+        inst.set_real(vr(&inst, "vehicle.mass_kg"), -5.0).unwrap();
+        let err = inst.exit_initialization().unwrap_err();
+        assert!(
+            err.contains("vehicle.mass_kg") && err.contains("> 0"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_tunable_parameter_changes_while_stepping_and_a_fixed_one_does_not() {
+        let mut inst = started();
+        inst.set_real(vr(&inst, "vehicle.mass_kg"), 1500.0).unwrap();
+        assert_eq!(inst.core.params.vehicle.mass_kg, 1500.0);
+        let err = inst
+            .set_real(vr(&inst, "vehicle.mass_kg"), f64::NAN)
+            .unwrap_err();
+        assert!(err.contains("finite"), "{err}");
+        assert_eq!(inst.core.params.vehicle.mass_kg, 1500.0);
+        assert!(inst.set_real(vr(&inst, "dt_s"), 0.001).is_err());
+        assert!(inst.set_real(vr(&inst, "accelerator"), f64::NAN).is_err());
+    }
+}
