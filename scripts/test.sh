@@ -46,13 +46,18 @@ fi
 
 # One build, with DDS Security (tests/python/test_security.py needs it; the crate also builds
 # and passes without the feature).
-stage "cargo build --release --features security (binaries the ROS tests start)"
+stage "cargo build --release --features security (binaries the ROS tests start) and the FMU's library"
 cargo build --release --bins --features security
+# libev_fmu.so beside ev_plant: `ev_plant fmu` packs it (tests/python/test_fmu.py).
+cargo build --release -p ev_fmu --lib
 
 stage "cargo test --release --features security (model, CLI, ROS unit tests)"
 set +e
 cargo test --release --features security --no-fail-fast 2>&1 | tee target/rust-tests.log
 rust_rc=${PIPESTATUS[0]}
+# The model's and the FMU's crates: their own unit tests (the command above tests the root package).
+cargo test --release -p ev_model -p ev_fmu --no-fail-fast 2>&1 | tee -a target/rust-tests.log
+[[ ${PIPESTATUS[0]} -eq 0 ]] || rust_rc=1
 set -e
 
 stage "Python/ROS tests (rclpy, rosbags) in a loopback-only network namespace"

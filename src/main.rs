@@ -36,6 +36,8 @@ enum Command {
     Perf(cli::perf::PerfArgs),
     /// Run the simulator over a grid of parameters (`sweep merge` joins shards).
     Sweep(cli::sweep::SweepArgs),
+    /// Write the plant as an FMI 2.0 Co-Simulation FMU (Simulink, OpenModelica, FMPy, …).
+    Fmu(cli::fmu::FmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Bag(args) => cli::bag::run(&args),
         Command::Perf(args) => cli::perf::run(&args),
         Command::Sweep(args) => cli::sweep::run(&args),
+        Command::Fmu(args) => cli::fmu::run(&args),
         Command::Cycles => {
             cli::cycles::run();
             Ok(())

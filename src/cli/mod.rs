@@ -6,6 +6,7 @@ pub mod compare;
 pub mod compare_battery;
 pub mod cycles;
 pub mod figures;
+pub mod fmu;
 pub mod perf;
 pub mod progress;
 pub mod record;

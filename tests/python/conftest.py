@@ -38,8 +38,6 @@ def pytest_configure(config: pytest.Config) -> None:
         "markers",
         "dds: opens DDS; runs only inside a network namespace with only lo (scripts/in_netns.sh)",
     )
-    # rosidl's parser imports lark-parser 0.12, which imports the deprecated sre_* modules.
-    config.addinivalue_line("filterwarnings", "ignore:module 'sre_:DeprecationWarning")
 
 
 @pytest.hookimpl(hookwrapper=True)

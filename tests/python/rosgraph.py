@@ -27,13 +27,19 @@ DISCOVERY_TIMEOUT_S = 30.0
 NODE_NAMES = ("vehicle_plant", "driver_model", "drive_cycle")
 
 
-def node_binaries() -> dict[str, Path]:
+def binary_dirs() -> list[Path]:
+    """Where built executables may be, in the order they are looked for."""
     candidates = []
     if os.environ.get("EV_PLANT_BIN_DIR"):
         candidates.append(Path(os.environ["EV_PLANT_BIN_DIR"]))
     if os.environ.get("CARGO_TARGET_DIR"):
         candidates.append(Path(os.environ["CARGO_TARGET_DIR"]) / "release")
     candidates.append(REPO_ROOT / "target" / "release")
+    return candidates
+
+
+def node_binaries() -> dict[str, Path]:
+    candidates = binary_dirs()
     for directory in candidates:
         found = {name: directory / name for name in (*NODE_NAMES, "ev_plant")}
         if all(p.is_file() for p in found.values()):

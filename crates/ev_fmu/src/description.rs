@@ -228,3 +228,39 @@ pub fn model_description(params: &Params, params_text: &str) -> String {
     let _ = writeln!(x, "</fmiModelDescription>");
     x
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ev_model::config;
+
+    fn safari(overrides: &[&str]) -> Params {
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        config::load(None, NODE_NAME, &overrides).unwrap()
+    }
+
+    #[test]
+    fn the_description_lists_every_variable_once_with_its_start_value() {
+        let params = safari(&["vehicle.mass_kg=1234.5"]);
+        let text = params_file(&params);
+        let xml = model_description(&params, &text);
+        let vars = variables(&params);
+        assert_eq!(xml.matches("<ScalarVariable ").count(), vars.len());
+        let mass = xml
+            .lines()
+            .skip_while(|l| !l.contains(r#"name="vehicle.mass_kg""#))
+            .nth(1)
+            .unwrap();
+        assert!(mass.contains(r#"unit="kg" start="1234.5""#), "{mass}");
+        assert!(xml.contains(r#"<Enumeration declaredType="battery.model" start="1"/>"#));
+    }
+
+    #[test]
+    fn the_guid_follows_the_parameter_file() {
+        let a = safari(&[]);
+        let b = safari(&["vehicle.mass_kg=1500"]);
+        let (ta, tb) = (params_file(&a), params_file(&b));
+        assert_eq!(guid(&ta, &variables(&a)), guid(&ta, &variables(&a)));
+        assert_ne!(guid(&ta, &variables(&a)), guid(&tb, &variables(&b)));
+    }
+}

@@ -65,7 +65,11 @@ impl<F> Signal<F> {
     }
 }
 
-const WH_PER_J: f64 = 1.0 / 3600.0;
+/// Joules to watt-hours, divided as the offline summary divides (its `regen_wh` and
+/// `friction_brake_wh` keys), so the two agree to the bit.
+fn wh(j: f64) -> f64 {
+    j / 3600.0
+}
 
 /// Real outputs. The values are those of `ev_plant simulate --csv` for the same step (README
 /// "FMU").
@@ -126,13 +130,13 @@ pub const OUTPUTS: &[Signal<fn(&Sample) -> f64>] = &[
         "regen_energy_wh",
         Some("Wh"),
         "Energy regen returned to the pack so far",
-        |s| s.state.ledger.regen_recovered_j * WH_PER_J,
+        |s| wh(s.state.ledger.regen_recovered_j),
     ),
     Signal::new(
         "friction_brake_energy_wh",
         Some("Wh"),
         "Energy the friction brakes dissipated so far",
-        |s| s.state.ledger.friction_brake_j * WH_PER_J,
+        |s| wh(s.state.ledger.friction_brake_j),
     ),
     Signal::new(
         "regen_fraction",
