@@ -1,6 +1,6 @@
-//! `ev_plant fmu`: write the plant as an FMI 2.0 Co-Simulation FMU (README "FMU"): the zip of
-//! modelDescription.xml, binaries/linux64/ev_plant.so (the ev_fmu cdylib) and
-//! resources/params.yaml.
+//! `ev_plant fmu`: write the plant as an FMI 2.0 Co-Simulation FMU (README "FMU (FMI 2.0
+//! Co-Simulation)"): the zip of modelDescription.xml, binaries/linux64/ev_plant.so (the ev_fmu
+//! cdylib) and resources/params.yaml.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

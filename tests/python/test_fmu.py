@@ -1,4 +1,5 @@
-"""The plant as an FMI 2.0 Co-Simulation FMU (README "FMU"), loaded and run by FMPy from PyPI.
+"""The plant as an FMI 2.0 Co-Simulation FMU (README "FMU (FMI 2.0 Co-Simulation)"), loaded and
+run by FMPy from PyPI.
 
 ``ev_plant fmu`` writes the FMU around ``libev_fmu.so`` next to the ``ev_plant`` executable
 (scripts/test.sh builds both before the tests). No DDS here: nothing opens a socket.
@@ -55,6 +56,9 @@ CSV_TO_OUTPUT = {
     "battery_empty": "battery_empty",
     "battery_full": "battery_full",
 }
+# A whole WLTC class 1 drive is 102 200 FMPy steps in Python (about 20 s each on a loaded 2-core
+# machine, more when busier): a bound above the default test timeout.
+WHOLE_CYCLE = pytest.mark.timeout(600)
 OUTPUTS = list(CSV_TO_OUTPUT.values()) + ["regen_energy_wh", "friction_brake_energy_wh"]
 
 
@@ -143,6 +147,7 @@ def test_fmpy_validation_finds_no_problem(fmu_path):
     assert all(v.description for v in md.modelVariables)
 
 
+@WHOLE_CYCLE
 def test_the_offline_pedal_sequence_as_input_gives_the_simulate_csv_bit_for_bit(fmu_path, offline):
     columns, _ = offline
     n = len(columns["t_s"])
@@ -151,6 +156,7 @@ def test_the_offline_pedal_sequence_as_input_gives_the_simulate_csv_bit_for_bit(
     assert_steps_equal_csv(simulate(fmu_path, table), columns)
 
 
+@WHOLE_CYCLE
 def test_reference_speed_mode_reproduces_the_offline_run_and_summary(fmu_path, offline):
     columns, summary = offline
     n = len(columns["t_s"])
@@ -178,6 +184,7 @@ def test_reference_speed_mode_reproduces_the_offline_run_and_summary(fmu_path, o
     assert len(steps) == summary["steps"]
 
 
+@WHOLE_CYCLE
 def test_the_cycle_table_alone_in_reference_mode_gives_the_summary_to_a_millionth(fmu_path, offline):
     # The cycle's own 1 Hz rows as the input: FMPy interpolates them (its arithmetic, not the
     # runner's), so the bits differ while the physics does not.

@@ -333,14 +333,9 @@ setter!(fmi2SetReal, f64, set_real, |x: f64| x);
 setter!(fmi2SetInteger, c_int, set_integer, |x: c_int| x);
 setter!(fmi2SetBoolean, c_int, set_boolean, |x: c_int| x != 0);
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
-    c: *mut c_void,
-    _vr: *const c_uint,
-    n: usize,
-    _values: *mut *const c_char,
-) -> Status {
-    with(c, "fmi2GetString", |_| {
+/// The String getters and setters: there are no String variables to get or set.
+unsafe fn no_strings(c: *mut c_void, call: &str, n: usize) -> Status {
+    with(c, call, |_| {
         if n == 0 {
             Ok(OK)
         } else {
@@ -350,19 +345,23 @@ pub unsafe extern "C" fn fmi2GetString(
 }
 
 #[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: *mut c_void,
+    _vr: *const c_uint,
+    n: usize,
+    _values: *mut *const c_char,
+) -> Status {
+    no_strings(c, "fmi2GetString", n)
+}
+
+#[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(
     c: *mut c_void,
     _vr: *const c_uint,
     n: usize,
     _values: *const *const c_char,
 ) -> Status {
-    with(c, "fmi2SetString", |_| {
-        if n == 0 {
-            Ok(OK)
-        } else {
-            Err("this FMU has no String variables".into())
-        }
-    })
+    no_strings(c, "fmi2SetString", n)
 }
 
 type Snapshot = (crate::instance::Core, Mode, bool);

@@ -1,4 +1,5 @@
-//! ev_fmu: the ev_model plant as an FMI 2.0 Co-Simulation FMU (README "FMU").
+//! ev_fmu: the ev_model plant as an FMI 2.0 Co-Simulation FMU (README "FMU (FMI 2.0
+//! Co-Simulation)").
 //!
 //! - [`variables`]: the one variable table (inputs, outputs, parameters) both sides build.
 //! - [`description`]: modelDescription.xml and resources/params.yaml of a parameter set.

@@ -71,9 +71,14 @@ fn wh(j: f64) -> f64 {
     j / 3600.0
 }
 
+/// How a Real output reads its value.
+pub type ReadReal = fn(&Sample) -> f64;
+/// How a Boolean output reads its value.
+pub type ReadFlag = fn(&Limits) -> bool;
+
 /// Real outputs. The values are those of `ev_plant simulate --csv` for the same step (README
-/// "FMU").
-pub const OUTPUTS: &[Signal<fn(&Sample) -> f64>] = &[
+/// "FMU (FMI 2.0 Co-Simulation)").
+pub const OUTPUTS: &[Signal<ReadReal>] = &[
     Signal::new("speed_mps", Some("m/s"), "Vehicle speed", |s| {
         s.outputs.speed_mps
     }),
@@ -165,7 +170,7 @@ pub const OUTPUTS: &[Signal<fn(&Sample) -> f64>] = &[
 ];
 
 /// Boolean outputs: the limits that bound the last internal step.
-pub const FLAGS: &[Signal<fn(&Limits) -> bool>] = &[
+pub const FLAGS: &[Signal<ReadFlag>] = &[
     Signal::new(
         "limit_motor_torque",
         None,
