@@ -156,12 +156,12 @@ fn instantiate(
 
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    c"default".as_ptr()
+    catch_unwind(|| c"default".as_ptr()).unwrap_or(std::ptr::null())
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    c"2.0".as_ptr()
+    catch_unwind(|| c"2.0".as_ptr()).unwrap_or(std::ptr::null())
 }
 
 #[no_mangle]

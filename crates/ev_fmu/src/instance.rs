@@ -440,7 +440,7 @@ impl Instance {
         // Time counts whole nanoseconds (as the offline runner does); the importer's step may
         // carry its own rounding.
         let step_ns_count = (step_s * 1e9).round() as i64;
-        if step_ns_count % c.dt_ns != 0 {
+        if step_ns_count < c.dt_ns || step_ns_count % c.dt_ns != 0 {
             return Err(format!(
                 "fmi2DoStep: communication step {step_s} s is not a whole multiple of dt_s = {} s",
                 c.dt_s
@@ -528,8 +528,13 @@ mod tests {
     #[test]
     fn a_step_that_is_not_a_multiple_of_dt_is_refused_and_changes_nothing() {
         let mut inst = started();
-        let err = inst.do_step(0.0, 0.015).unwrap_err();
-        assert!(err.contains("not a whole multiple of dt_s"), "{err}");
+        for step_s in [0.015, 0.005, 1e-12] {
+            let err = inst.do_step(0.0, step_s).unwrap_err();
+            assert!(
+                err.contains("not a whole multiple of dt_s"),
+                "{step_s}: {err}"
+            );
+        }
         inst.do_step(0.0, 0.01).unwrap();
     }
 
