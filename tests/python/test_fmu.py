@@ -402,3 +402,17 @@ def test_fmu_without_its_shared_library_says_how_to_build_it(tmp_path):
     assert run.returncode != 0
     assert "cargo build --release -p ev_fmu" in run.stderr
     assert not (tmp_path / "x.fmu").exists()
+
+
+@WHOLE_CYCLE
+def test_the_fmpy_example_prints_the_offline_summary_figures(fmu_path, offline, venv_python):
+    _, summary = offline
+    script = REPO_ROOT / "launch_scripts" / "examples" / "fmpy_drive_cycle.py"
+    run = subprocess.run([venv_python, script, fmu_path], capture_output=True, text=True,
+                         timeout=540)
+    assert run.returncode == 0, run.stderr
+    # The example rounds as `ev_plant simulate`'s table does.
+    expected = (f"{CYCLE}: {summary['distance_km']:.3f} km, {summary['energy_wh']:.1f} Wh "
+                f"({summary['wh_per_km']:.1f} Wh/km), regen {summary['regen_wh']:.1f} Wh, "
+                f"SOC {summary['soc_start']:.4f} -> {summary['soc_end']:.4f}")
+    assert run.stdout.startswith(expected), run.stdout
