@@ -6,6 +6,7 @@
 //! - [`route`]: grade along the road, by distance driven.
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
+//! - [`study`]: sweep grids, objectives and the evaluation of one grid point.
 //! - [`catalog`]: every parameter key with its unit and description.
 
 pub mod catalog;
@@ -14,3 +15,4 @@ pub mod cycle;
 pub mod model;
 pub mod route;
 pub mod sim;
+pub mod study;
