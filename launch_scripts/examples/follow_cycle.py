@@ -5,7 +5,9 @@
 
 For a vehicle_plant in reference mode (`--ros-args -p input_mode:=reference`) or a plant with a
 driver_model. The cycle is a built-in name (read from the repository's cycles/) or a CSV file
-with time_s and speed_mps. Prints the reference, the speed and the worst error so far.
+as `ev_plant simulate --cycle` reads it: `time_s` and `speed_mps` or `speed_kmh` (a `grade_pct`
+column is the plant's business, not the reference's), `#` comments, a spreadsheet's BOM. Prints
+the reference, the speed and the worst error so far.
 """
 
 import argparse
@@ -22,12 +24,19 @@ CYCLES = Path(__file__).resolve().parents[2] / "cycles"
 
 
 def load_cycle(name):
+    """(times [s], speeds [m/s]) of a cycle, read as ev_plant's cycle loader reads it."""
     path = Path(name) if Path(name).is_file() else CYCLES / f"{name}.csv"
-    rows = [line.split(",") for line in path.read_text().splitlines()
-            if line and not line.startswith("#")]
-    header = rows[0]
-    t_col, v_col = header.index("time_s"), header.index("speed_mps")
-    return [float(r[t_col]) for r in rows[1:]], [float(r[v_col]) for r in rows[1:]]
+    lines = path.read_text(encoding="utf-8-sig").splitlines()
+    rows = [line.split(",") for line in lines if line.strip() and not line.lstrip().startswith("#")]
+    header = [c.strip() for c in rows[0]]
+    if "time_s" not in header:
+        raise SystemExit(f"{path}: missing column `time_s` in `{','.join(header)}`")
+    units = [(c, scale) for c, scale in (("speed_mps", 1.0), ("speed_kmh", 1.0 / 3.6)) if c in header]
+    if len(units) != 1:
+        raise SystemExit(f"{path}: give one of `speed_mps` or `speed_kmh` in `{','.join(header)}`")
+    (v_name, scale), = units
+    t_col, v_col = header.index("time_s"), header.index(v_name)
+    return [float(r[t_col]) for r in rows[1:]], [float(r[v_col]) * scale for r in rows[1:]]
 
 
 def interpolate(times, speeds, t):
