@@ -32,20 +32,11 @@ pub fn find(full_name: &str, namespace: &str) -> Option<&'static GraphTopic> {
 
 /// The frame ids the plant uses unless its parameters say otherwise.
 pub fn default_frames() -> Frames {
-    let default = |name: &str| {
-        plant::parameters()
-            .into_iter()
-            .find(|p| p.name == name)
-            .and_then(|p| match p.default {
-                ros2_client::ParameterValue::String(s) => Some(s),
-                _ => None,
-            })
-            .unwrap_or_default()
-    };
+    let defaults = plant::PlantParams::default();
     Frames {
-        odom: default(plant::FRAME_ID),
-        base: default(plant::CHILD_FRAME_ID),
-        battery: default(plant::BATTERY_FRAME_ID),
+        odom: defaults.frame_id,
+        base: defaults.child_frame_id,
+        battery: defaults.battery_frame_id,
     }
 }
 

@@ -5,10 +5,5 @@ use std::process::ExitCode;
 use ev_plant::ros::{drive_cycle, node};
 
 fn main() -> ExitCode {
-    node::main(
-        drive_cycle::NAME,
-        drive_cycle::parameters(),
-        false,
-        drive_cycle::run,
-    )
+    node::main(drive_cycle::doc(), drive_cycle::run)
 }

@@ -5,5 +5,5 @@ use std::process::ExitCode;
 use ev_plant::ros::{driver, node};
 
 fn main() -> ExitCode {
-    node::main(driver::NAME, driver::parameters(), true, driver::run)
+    node::main(driver::doc(), driver::run)
 }

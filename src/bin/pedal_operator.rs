@@ -5,5 +5,5 @@ use std::process::ExitCode;
 use ev_plant::ros::{node, operator};
 
 fn main() -> ExitCode {
-    node::main(operator::NAME, operator::parameters(), false, operator::run)
+    node::main(operator::doc(), operator::run)
 }

@@ -5,5 +5,5 @@ use std::process::ExitCode;
 use ev_plant::ros::{node, plant};
 
 fn main() -> ExitCode {
-    node::main(plant::NAME, plant::parameters(), true, plant::run)
+    node::main(plant::doc(), plant::run)
 }

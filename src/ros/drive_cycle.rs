@@ -15,48 +15,74 @@
 //! (`bag_topic`: std_msgs/Float64 `reference_speed`, or `vehicle/state`'s speed), so a recorded
 //! test drive drives the plant on the graph's clock.
 
-use futures::StreamExt;
-use ros2_client::ParameterValue;
-
 use crate::cycle::{self, Cycle};
 use crate::sim::step_ns;
+use futures::StreamExt;
 
 use super::clock::{CycleClock, Ticker};
 use super::msgs::{Clock, Float64};
 use super::node::{shutdown_signal, RosNode};
-use super::params::{checks, NodeParam, USE_SIM_TIME};
+use super::node::{NodeDoc, TopicDoc};
+use super::params::{node_parameters, ParamTable, Range};
+use super::plant_topics::Topic;
 
 pub const NAME: &str = "drive_cycle";
 
-pub fn parameters() -> Vec<NodeParam> {
-    use ParameterValue::{Boolean, Double, String as Str};
-    vec![
-        NodeParam::new("cycle", Str(cycle::DEFAULT_CYCLE.into())),
-        NodeParam::new("rate_hz", Double(100.0)).check(checks::positive),
-        NodeParam::new("loop", Boolean(false)),
-        NodeParam::new("bag", Str(String::new())),
-        NodeParam::new("bag_topic", Str("reference_speed".into())),
-    ]
+node_parameters! {
+    /// The drive_cycle node's parameters.
+    pub struct DriveCycleParams {
+        /// Cycle to publish: a built-in name (`ev_plant cycles`) or a CSV (speed in m/s or km/h, as `ev_plant simulate --cycle` reads).
+        cycle: String = cycle::DEFAULT_CYCLE, "", Range::Text(cycle_check), Restart;
+        /// References published per second on the wall clock (with use_sim_time: one per /clock message).
+        rate_hz: f64 = 100.0, "Hz", Range::POSITIVE, Restart;
+        /// Start the cycle again when it ends.
+        r#loop: bool = false, "", Range::Any, Restart;
+        /// A rosbag2 directory whose speed topic is the cycle (replaces `cycle`); empty for none.
+        bag: String = "", "", Range::Any, Restart;
+        /// The bag topic to read: std_msgs/Float64 in m/s, or vehicle/state's speed.
+        bag_topic: String = "reference_speed", "", Range::Any, Restart;
+    }
+}
+
+fn cycle_check(name: &str) -> Result<(), String> {
+    Cycle::load(name).map(|_| ()).map_err(|e| e.to_string())
+}
+
+const REFERENCE_SPEED: Topic<Float64> = Topic::new("reference_speed");
+const CLOCK: Topic<Clock> = Topic::new("/clock");
+
+/// The drive_cycle executable: parameters, topics, an example.
+pub fn doc() -> NodeDoc {
+    NodeDoc {
+        name: NAME,
+        about: "publishes a drive cycle's speed as reference_speed (m/s)",
+        params: DriveCycleParams::table(),
+        with_model: false,
+        topics: vec![
+            TopicDoc::publishes(REFERENCE_SPEED.graph(), ""),
+            TopicDoc::subscribes(CLOCK.graph(), "use_sim_time"),
+        ],
+        example: "drive_cycle --ros-args -p cycle:=us06 -p loop:=true",
+    }
 }
 
 /// The cycle to publish: a bag's speed topic when `bag` is set, else `cycle`.
-fn load_cycle(params: &super::params::ParamHandle) -> anyhow::Result<Cycle> {
-    let bag = params.string("bag");
-    if bag.is_empty() {
-        Ok(Cycle::load(&params.string("cycle"))?)
+fn load_cycle(own: &DriveCycleParams) -> anyhow::Result<Cycle> {
+    if own.bag.is_empty() {
+        Ok(Cycle::load(&own.cycle)?)
     } else {
-        crate::bag::reference::load_cycle(std::path::Path::new(&bag), &params.string("bag_topic"))
+        crate::bag::reference::load_cycle(std::path::Path::new(&own.bag), &own.bag_topic)
     }
 }
 
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
-    let params = node.params.clone();
-    let mut cycle = CycleClock::new(load_cycle(&params)?, params.bool("loop"));
-    let publisher = node.publisher::<Float64>("reference_speed")?;
-    let use_sim_time = params.bool(USE_SIM_TIME);
+    let own: DriveCycleParams = node.params.node();
+    let mut cycle = CycleClock::new(load_cycle(&own)?, own.r#loop);
+    let publisher = node.publisher::<Float64>(REFERENCE_SPEED.name)?;
+    let use_sim_time = node.params.use_sim_time();
     let clock_sub = if use_sim_time {
         Some(node.subscription_with::<Clock>(
-            "/clock",
+            CLOCK.name,
             ros2_client::QosProfile::subscription_default(),
         )?)
     } else {
@@ -70,7 +96,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         if use_sim_time {
             "/clock".to_string()
         } else {
-            format!("the wall clock at {} Hz", params.f64("rate_hz"))
+            format!("the wall clock at {} Hz", own.rate_hz)
         }
     ));
     let mut ended = false;
@@ -99,7 +125,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             }
         }
     } else {
-        let period_ns = step_ns(1.0 / params.f64("rate_hz"));
+        let period_ns = step_ns(1.0 / own.rate_hz);
         let mut ticker = Ticker::start(period_ns);
         let mut done = 0;
         publish(&node, 0);

@@ -9,62 +9,86 @@
 //! bit. Cycle time is the state's stamp minus the plant's start (`stamp − step·dt`), so the
 //! driver may join a running plant; `rate_hz` must equal the plant's (with `substeps` 1).
 
-use futures::StreamExt;
-use ros2_client::ParameterValue;
-
 use crate::cycle::Cycle;
 use crate::model::Pedals;
 use crate::sim::{step_ns, Driver};
+use futures::StreamExt;
 
 use super::clock::{Answer, Answered, CycleClock};
 use super::msgs::{DriverCommand, Float64, Header, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
-use super::params::{checks, NodeParam};
+use super::node::{NodeDoc, TopicDoc};
+use super::params::{node_parameters, ParamTable, Range};
+use super::plant_topics::{Topic, STATE};
 use super::safety::check_reference;
-use super::stall::{StallWatch, WRITER_STALL_S};
+use super::stall::{StallParams, StallWatch};
 
 pub const NAME: &str = "driver_model";
 
-/// The driver's node parameters (the model's are declared beside them: the pedal scales need
-/// the vehicle and motor).
-pub fn parameters() -> Vec<NodeParam> {
-    use ParameterValue::{Boolean, Double, String as Str};
-    vec![
-        NodeParam::new("rate_hz", Double(100.0)).check(checks::positive),
-        NodeParam::new("cycle", Str(String::new())),
-        NodeParam::new("loop", Boolean(false)),
-        NodeParam::new("frame_id", Str(String::new())).runtime(),
-        super::stall::parameter(),
-    ]
+node_parameters! {
+    /// The driver's node parameters (the model's are declared beside them: the pedal scales need
+    /// the vehicle and motor).
+    pub struct DriverParams {
+        /// Steps per second of the plant it drives (the plant's rate_hz, with substeps 1).
+        rate_hz: f64 = 100.0, "Hz", Range::POSITIVE, Restart;
+        /// Follow this cycle at each state's time (a built-in name or a CSV) instead of reference_speed; empty for none.
+        cycle: String = "", "", Range::Text(cycle_check), Restart;
+        /// Start the cycle again when it ends.
+        r#loop: bool = false, "", Range::Any, Restart;
+        /// frame_id of the commands sent.
+        frame_id: String = "", "", Range::Any, Runtime;
+        use stall: StallParams;
+    }
 }
+
+fn cycle_check(name: &str) -> Result<(), String> {
+    Cycle::load(name).map(|_| ()).map_err(|e| e.to_string())
+}
+
+/// The driver executable: parameters, topics, an example.
+pub fn doc() -> NodeDoc {
+    NodeDoc {
+        name: NAME,
+        about: "the PD driver: answers every vehicle/state with the pedal command for that step",
+        params: DriverParams::table(),
+        with_model: true,
+        topics: vec![
+            TopicDoc::subscribes(STATE.graph(), ""),
+            TopicDoc::subscribes(REFERENCE_SPEED.graph(), "without a cycle"),
+            TopicDoc::publishes(CMD_DRIVER.graph(), ""),
+        ],
+        example: "driver_model --ros-args -p cycle:=wltc_class3b",
+    }
+}
+
+const REFERENCE_SPEED: Topic<Float64> = Topic::new("reference_speed");
+const CMD_DRIVER: Topic<DriverCommand> = Topic::new("cmd/driver");
 
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let params = node.params.clone();
-    let dt_s = 1.0 / params.f64("rate_hz");
+    let own: DriverParams = params.node();
+    let dt_s = 1.0 / own.rate_hz;
     let dt_ns = step_ns(dt_s);
-    let cycle_name = params.string("cycle");
-    let mut cycle = if cycle_name.is_empty() {
+    let mut cycle = if own.cycle.is_empty() {
         None
     } else {
-        Some(CycleClock::new(
-            Cycle::load(&cycle_name)?,
-            params.bool("loop"),
-        ))
+        Some(CycleClock::new(Cycle::load(&own.cycle)?, own.r#loop))
     };
-    let states = node.subscription::<VehicleState>("vehicle/state")?;
+    let states = node.subscription::<VehicleState>(STATE.name)?;
     let references = if cycle.is_none() {
-        Some(node.subscription::<Float64>("reference_speed")?)
+        Some(node.subscription::<Float64>(REFERENCE_SPEED.name)?)
     } else {
         None
     };
-    let mut commands = node.publisher::<DriverCommand>("cmd/driver")?;
-    let mut stall = StallWatch::new(params.f64(WRITER_STALL_S));
+    let mut commands = node.publisher::<DriverCommand>(CMD_DRIVER.name)?;
+    let mut stall = StallWatch::new(own.stall.writer_stall_s);
+    let mut frame_id = own.frame_id;
     node.info(&format!(
         "{} Hz, reference from {}",
         1.0 / dt_s,
         match &cycle {
             Some(c) => format!("cycle {}", c.cycle.name),
-            None => node.topic_name("reference_speed"),
+            None => node.topic_name(REFERENCE_SPEED.name),
         }
     ));
 
@@ -100,6 +124,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                         if params.version() != version {
                             version = params.version();
                             model = params.model();
+                            frame_id = params.node::<DriverParams>().frame_id;
                         }
                         if let Some((stamp0, step0)) = previous {
                             let spacing_ns = stamp_ns.saturating_sub(stamp0);
@@ -129,7 +154,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                 let sent = commands.publish(DriverCommand {
                     header: Header {
                         stamp: Time::from_ns(stamp_ns),
-                        frame_id: params.string("frame_id"),
+                        frame_id: frame_id.clone(),
                     },
                     accelerator: pedals.accelerator,
                     brake: pedals.brake,
@@ -140,8 +165,8 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                 }
                 if stall.observe(u16::from(sent.is_err()), std::time::Instant::now()).is_some() {
                     let t_s = crate::sim::ns_to_s(stamp_ns.saturating_sub(origin_ns.unwrap_or(0)));
-                    node.warn(&stall.message("cmd/driver", t_s));
-                    commands = node.publisher::<DriverCommand>("cmd/driver")?;
+                    node.warn(&stall.message(CMD_DRIVER.name, t_s));
+                    commands = node.publisher::<DriverCommand>(CMD_DRIVER.name)?;
                     commands_replaced += 1;
                 }
             }

@@ -7,7 +7,8 @@
 //! - [`security`]: DDS Security from the `ROS_SECURITY_*` variables and `--enclave`.
 //! - [`msgs`]: message structs mirroring the `.msg` definitions.
 //! - [`clock`]: wall, sim-time and lockstep time.
-//! - [`params`]: declared parameters, validated as a whole on every change.
+//! - [`params`]: each node's parameter table (typed, described, ranged), validated as a whole on
+//!   every change; [`param_services`]: the parameter services answered from it.
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`plant_topics`]: the names and types of the topics the plant publishes.
 //! - [`report`]: model outputs as messages.
@@ -26,6 +27,7 @@ pub mod limits;
 pub mod msgs;
 pub mod node;
 pub mod operator;
+pub mod param_services;
 pub mod params;
 pub mod plant;
 pub mod plant_topics;
@@ -34,15 +36,16 @@ pub mod safety;
 pub mod security;
 pub mod stall;
 
-/// Every node parameter of the three nodes (model parameters excluded): what a shared
-/// parameter file may hold besides the model's keys.
+/// Every node parameter of the nodes (model parameters excluded): what a shared parameter file
+/// may hold besides the model's keys.
 pub fn node_parameter_names() -> Vec<&'static str> {
+    use params::ParamTable;
     let mut names: Vec<&'static str> = [
-        plant::parameters(),
-        driver::parameters(),
-        drive_cycle::parameters(),
-        operator::parameters(),
-        node::common_params(),
+        plant::PlantParams::table(),
+        driver::DriverParams::table(),
+        drive_cycle::DriveCycleParams::table(),
+        operator::OperatorParams::table(),
+        node::CommonParams::table(),
     ]
     .iter()
     .flatten()

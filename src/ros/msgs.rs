@@ -29,6 +29,56 @@ macro_rules! ros_type {
     };
 }
 
+/// A message that must fill its payload exactly: bytes left over after the last field make the
+/// sample undecodable, as too few already do (CDR has no length of its own, so a payload of
+/// another type would otherwise decode from its first bytes). The wire type is `M`'s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exact<M>(pub M);
+
+impl<M: Serialize> Serialize for Exact<M> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(serializer)
+    }
+}
+
+impl<'de, M: Deserialize<'de>> Deserialize<'de> for Exact<M> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ExactVisitor<M>(std::marker::PhantomData<M>);
+        impl<'de, M: Deserialize<'de>> Visitor<'de> for ExactVisitor<M> {
+            type Value = Exact<M>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a message and nothing after it")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Exact<M>, A::Error> {
+                let message = seq
+                    .next_element()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(0, &self))?;
+                // The CDR reader has a byte for us only if the payload goes on.
+                match seq.next_element::<u8>() {
+                    Ok(Some(_)) => Err(serde::de::Error::custom(
+                        "bytes left after the last field: the payload's size is not the type's",
+                    )),
+                    _ => Ok(Exact(message)),
+                }
+            }
+        }
+        // The message, then one byte more that must not be there.
+        deserializer.deserialize_tuple(2, ExactVisitor(std::marker::PhantomData))
+    }
+}
+
+impl<M: Message> Message for Exact<M> {}
+
+impl<M: RosType> RosType for Exact<M> {
+    const PACKAGE: &'static str = M::PACKAGE;
+    const NAME: &'static str = M::NAME;
+}
+
+/// `pkg/msg/Type` of a message type, as users and rclpy write it.
+pub fn full_type_name<M: RosType>() -> String {
+    format!("{}/msg/{}", M::PACKAGE, M::NAME)
+}
+
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Time {
@@ -279,6 +329,41 @@ mod tests {
                 nanosec: 0
             }
         );
+    }
+
+    fn cdr<M: Serialize>(message: &M) -> Vec<u8> {
+        cdr_encoding::to_vec::<_, byteorder::LittleEndian>(message).unwrap()
+    }
+
+    fn exact<M: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<M, String> {
+        cdr_encoding::from_bytes::<Exact<M>, byteorder::LittleEndian>(bytes)
+            .map(|(m, _)| m.0)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn payloads_of_another_size_do_not_decode() {
+        let pedal = cdr(&Float64 { data: 0.25 });
+        assert_eq!(pedal.len(), 8);
+        assert_eq!(exact::<Float64>(&pedal), Ok(Float64 { data: 0.25 }));
+        // A std_msgs/String on the same topic: length prefix and text.
+        let text = cdr(&"full throttle".to_string());
+        assert!(exact::<Float64>(&text)
+            .unwrap_err()
+            .contains("size is not the type's"));
+        assert!(exact::<Float64>(&pedal[..7]).is_err(), "too short");
+        let command = DriverCommand {
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 2 },
+                frame_id: "base".into(),
+            },
+            accelerator: 0.5,
+            brake: 0.0,
+        };
+        let mut bytes = cdr(&command);
+        assert_eq!(exact::<DriverCommand>(&bytes), Ok(command));
+        bytes.extend(std::iter::repeat(0u8).take(4 << 20));
+        assert!(exact::<DriverCommand>(&bytes).is_err(), "a 4 MB tail");
     }
 
     /// The field list of msg/VehicleState.msg, in order, must match the struct (a second check

@@ -15,16 +15,142 @@ use ros2_client::{
 use super::args::{resolve_topic, Remap, RosArgs, RosEnv};
 use super::context;
 use super::msgs::RosType;
-use super::params::{checks, NodeParam, ParamHandle};
+use super::param_services::ParamServices;
+use super::params::{node_parameters, show, NodeParam, ParamHandle, ParamTable, Range};
+use super::plant_topics::GraphTopic;
 use super::security::Plan;
-use ros2_client::ParameterValue;
 
-/// Node parameter: keep-last depth of every publisher and subscription.
-pub const QOS_DEPTH: &str = "qos_depth";
+node_parameters! {
+    /// The parameters every node has besides its own.
+    pub struct CommonParams {
+        /// Keep-last depth of every publisher and subscription.
+        qos_depth: i64 = 10, "messages", Range::COUNT, Restart;
+    }
+}
 
-/// The parameter every node has besides its own.
-pub fn common_params() -> Vec<NodeParam> {
-    vec![NodeParam::new(QOS_DEPTH, ParameterValue::Integer(10)).check(checks::positive)]
+/// One topic a node reads or writes, for `--help`.
+#[derive(Debug, Clone, Copy)]
+pub struct TopicDoc {
+    pub topic: GraphTopic,
+    pub publishes: bool,
+    /// When the node has it (empty: always).
+    pub when: &'static str,
+}
+
+impl TopicDoc {
+    pub const fn publishes(topic: GraphTopic, when: &'static str) -> Self {
+        Self {
+            topic,
+            publishes: true,
+            when,
+        }
+    }
+
+    pub const fn subscribes(topic: GraphTopic, when: &'static str) -> Self {
+        Self {
+            topic,
+            publishes: false,
+            when,
+        }
+    }
+}
+
+/// What a node executable is: its name, parameters and topics, from which `--help` is made and
+/// the node is created.
+pub struct NodeDoc {
+    pub name: &'static str,
+    /// One line: what the node does.
+    pub about: &'static str,
+    /// The node's own parameter table (the common ones are added).
+    pub params: Vec<NodeParam>,
+    /// Whether it declares the model's parameters too.
+    pub with_model: bool,
+    pub topics: Vec<TopicDoc>,
+    /// A command line that runs it.
+    pub example: &'static str,
+}
+
+impl NodeDoc {
+    /// Every parameter the node declares itself: its own, then the common ones.
+    fn all_params(&self) -> Vec<NodeParam> {
+        let mut all = self.params.clone();
+        all.extend(CommonParams::table());
+        all
+    }
+
+    /// The `--help` text.
+    pub fn help(&self) -> String {
+        let mut out = format!(
+            "{name}: {about}\n\n\
+             Usage: {name} [--help] [--ros-args -p NAME:=VALUE --params-file FILE \
+             -r FROM:=TO -r __ns:=/NS -r __node:=NAME -e ENCLAVE --log-level LEVEL]\n\n\
+             Parameters (-p NAME:=VALUE or --params-file; `ros2 param describe` shows the same):\n",
+            name = self.name,
+            about = self.about
+        );
+        let params = self.all_params();
+        let width = params.iter().map(|p| p.name.len()).max().unwrap_or(0);
+        for p in &params {
+            let mut facts = vec![format!("default {}", show(&p.default))];
+            if !p.unit.is_empty() {
+                facts.push(p.unit.to_string());
+            }
+            let rule = p.range.rule();
+            if !rule.is_empty() {
+                facts.push(rule);
+            }
+            facts.push(
+                if p.runtime {
+                    "changeable while running"
+                } else {
+                    "read-only while running"
+                }
+                .into(),
+            );
+            out.push_str(&format!(
+                "  {:width$}  {} ({})\n",
+                p.name,
+                p.description,
+                facts.join("; ")
+            ));
+        }
+        out.push_str(&format!(
+            "  {:width$}  Take time from /clock instead of the wall clock (default false; read-only while running)\n",
+            super::params::USE_SIM_TIME
+        ));
+        if self.with_model {
+            out.push_str(
+                "  and every model parameter (vehicle.mass_kg, battery.cells_series, ...: the keys \
+                 of params/safari.yaml), changeable while running\n",
+            );
+        }
+        out.push_str("\nTopics (relative names resolve under the namespace):\n");
+        let width = self
+            .topics
+            .iter()
+            .map(|t| t.topic.name.len())
+            .max()
+            .unwrap_or(0);
+        for t in &self.topics {
+            out.push_str(&format!(
+                "  {} {:width$}  {}{}\n",
+                if t.publishes {
+                    "publishes "
+                } else {
+                    "subscribes"
+                },
+                t.topic.name,
+                t.topic.full_type(),
+                if t.when.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", t.when)
+                }
+            ));
+        }
+        out.push_str(&format!("\nExample:\n  {}\n", self.example));
+        out
+    }
 }
 
 /// Reliable, volatile, keep-last `depth`: rclpy's default profile (ros2-client's default
@@ -65,17 +191,14 @@ fn parse_level(text: &str) -> Option<LogLevel> {
 impl RosNode {
     /// Create the node `default_name` (unless `__node` renames it) with its parameters
     /// `specs` (plus the model's when `with_model`).
-    pub fn create(
-        default_name: &str,
-        mut specs: Vec<NodeParam>,
-        with_model: bool,
-    ) -> anyhow::Result<(Self, Spinner)> {
-        let args = RosArgs::from_env()?;
+    pub fn create(doc: &NodeDoc, args: RosArgs) -> anyhow::Result<(Self, Spinner, ParamServices)> {
         if let Some(extra) = args.other.first() {
             return Err(anyhow!(
-                "unexpected argument `{extra}`: this node takes only --ros-args (see --ros-args -p, --params-file, -r)"
+                "unexpected argument `{extra}`: this node takes --help or --ros-args (-p, --params-file, -r)"
             ));
         }
+        let default_name = doc.name;
+        let with_model = doc.with_model;
         let env = RosEnv::from_env()?;
         let name = args
             .node_name
@@ -85,7 +208,7 @@ impl RosNode {
         let node_name = NodeName::new(&namespace, &name)
             .map_err(|e| anyhow!("node name `{namespace}` / `{name}`: {e:?}"))?;
         let fully_qualified = node_name.fully_qualified_name();
-        specs.extend(common_params());
+        let specs = doc.all_params();
         let foreign = super::node_parameter_names();
         let params =
             ParamHandle::resolve(specs, with_model, &foreign, &args.params, &fully_qualified)?;
@@ -111,7 +234,8 @@ impl RosNode {
         let spinner = node
             .spinner()
             .map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
-        let depth = params.i64(QOS_DEPTH) as usize;
+        let services = ParamServices::create(&mut node)?;
+        let depth = usize::try_from(params.node::<CommonParams>().qos_depth)?;
         let remaps = args.remaps_for(&name).cloned().collect();
         let this = Self {
             node,
@@ -139,7 +263,7 @@ impl RosNode {
             Plan::Off | Plan::Secured { .. } => LogLevel::Info,
         };
         this.log(level, &security.to_string());
-        Ok((this, spinner))
+        Ok((this, spinner, services))
     }
 
     /// The absolute name of topic `name` (relative to the namespace, after remapping).
@@ -259,18 +383,26 @@ pub async fn shutdown_signal() -> &'static str {
     }
 }
 
-/// The `main` of every node executable: create the node, spin it, run `body` until it returns
-/// (normally on a signal), then stop the spinner and drop the node so that peers hear it leave.
-pub fn main<F, Fut>(
-    default_name: &str,
-    specs: Vec<NodeParam>,
-    with_model: bool,
-    body: F,
-) -> ExitCode
+/// The `main` of every node executable: print `--help`, or create the node, spin it and serve its
+/// parameters, run `body` until it returns (normally on a signal), then stop the spinner and drop
+/// the node so that peers hear it leave.
+pub fn main<F, Fut>(doc: NodeDoc, body: F) -> ExitCode
 where
     F: FnOnce(RosNode) -> Fut,
     Fut: Future<Output = anyhow::Result<()>>,
 {
+    let name = doc.name;
+    let args = match RosArgs::from_env() {
+        Ok(args) => args,
+        Err(e) => {
+            eprintln!("[FATAL] [{name}]: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    if args.other.iter().any(|a| a == "--help" || a == "-h") {
+        print!("{}", doc.help());
+        return ExitCode::SUCCESS;
+    }
     let runtime = match tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -278,15 +410,18 @@ where
     {
         Ok(rt) => rt,
         Err(e) => {
-            eprintln!("[FATAL] [{default_name}]: {e:#}");
+            eprintln!("[FATAL] [{name}]: {e:#}");
             return ExitCode::FAILURE;
         }
     };
     let result = runtime.block_on(async {
-        let (node, spinner) = RosNode::create(default_name, specs, with_model)?;
+        let (node, spinner, services) = RosNode::create(&doc, args)?;
         let spin = tokio::spawn(spinner.spin());
+        let serve = tokio::spawn(services.serve(node.params.clone()));
         let name = node.name.clone();
         let result = body(node).await;
+        serve.abort();
+        let _ = serve.await;
         spin.abort();
         let _ = spin.await;
         result.map_err(|e| e.context(name))
@@ -294,7 +429,7 @@ where
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("[FATAL] [{default_name}]: {e:#}");
+            eprintln!("[FATAL] [{name}]: {e:#}");
             ExitCode::FAILURE
         }
     }

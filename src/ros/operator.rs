@@ -6,33 +6,51 @@
 
 use std::io::Write;
 
-use futures::StreamExt;
-use ros2_client::ParameterValue;
-
 use crate::sim::step_ns;
+use futures::StreamExt;
 
 use super::clock::{system_now_ns, Ticker};
 use super::msgs::{DriverCommand, Header, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
-use super::params::{checks, NodeParam};
+use super::node::{NodeDoc, TopicDoc};
+use super::params::{node_parameters, ParamTable, Range};
+use super::plant_topics::Topic;
 
 pub const NAME: &str = "pedal_operator";
 
-pub fn parameters() -> Vec<NodeParam> {
-    use ParameterValue::{Boolean, Double};
-    vec![
-        NodeParam::new("accelerator", Double(0.0))
-            .check(checks::fraction)
-            .runtime(),
-        NodeParam::new("brake", Double(0.0))
-            .check(checks::fraction)
-            .runtime(),
-        NodeParam::new("rate_hz", Double(20.0)).check(checks::positive),
-        // false: only observe (no cmd/driver publisher at all).
-        NodeParam::new("publish", Boolean(true)),
-        // 0: run until SIGINT/SIGTERM.
-        NodeParam::new("duration_s", Double(0.0)).check(checks::non_negative),
-    ]
+node_parameters! {
+    /// The pedal_operator node's parameters.
+    pub struct OperatorParams {
+        /// Accelerator pedal held.
+        accelerator: f64 = 0.0, "", Range::FRACTION, Runtime;
+        /// Brake pedal held.
+        brake: f64 = 0.0, "", Range::FRACTION, Runtime;
+        /// Commands sent per second.
+        rate_hz: f64 = 20.0, "Hz", Range::POSITIVE, Restart;
+        /// Send commands (false: only observe, with no cmd/driver publisher at all).
+        publish: bool = true, "", Range::Any, Restart;
+        /// Run time before the node stops (0: until SIGINT or SIGTERM).
+        duration_s: f64 = 0.0, "s", Range::NON_NEGATIVE, Restart;
+    }
+}
+
+const STATE_INPUT: Topic<VehicleState> = Topic::new("vehicle/state");
+const CMD_DRIVER: Topic<DriverCommand> = Topic::new("cmd/driver");
+
+/// The pedal_operator executable: parameters, topics, an example.
+pub fn doc() -> NodeDoc {
+    NodeDoc {
+        name: NAME,
+        about:
+            "holds the pedals where its parameters say and prints each vehicle/state as a JSON line",
+        params: OperatorParams::table(),
+        with_model: false,
+        topics: vec![
+            TopicDoc::subscribes(STATE_INPUT.graph(), ""),
+            TopicDoc::publishes(CMD_DRIVER.graph(), "publish true"),
+        ],
+        example: "pedal_operator --ros-args -p accelerator:=0.3 -p duration_s:=10.0",
+    }
 }
 
 fn state_line(state: &VehicleState) -> String {
@@ -48,9 +66,10 @@ fn state_line(state: &VehicleState) -> String {
 
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let params = node.params.clone();
-    let states = node.subscription::<VehicleState>("vehicle/state")?;
-    let commands = if params.bool("publish") {
-        Some(node.publisher::<DriverCommand>("cmd/driver")?)
+    let own: OperatorParams = params.node();
+    let states = node.subscription::<VehicleState>(STATE_INPUT.name)?;
+    let commands = if own.publish {
+        Some(node.publisher::<DriverCommand>(CMD_DRIVER.name)?)
     } else {
         None
     };
@@ -61,10 +80,10 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         } else {
             "observing"
         },
-        node.topic_name("cmd/driver")
+        node.topic_name(CMD_DRIVER.name)
     ));
-    let duration_s = params.f64("duration_s");
-    let period_ns = step_ns(1.0 / params.f64("rate_hz"));
+    let duration_s = own.duration_s;
+    let period_ns = step_ns(1.0 / own.rate_hz);
     let mut ticker = Ticker::start(period_ns);
     let mut done = 0;
     let mut state_stream = states.async_stream().boxed();
@@ -94,13 +113,14 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             due = ticker.wait_past(done) => {
                 done = due;
                 if let Some(commands) = &commands {
+                    let pedals: OperatorParams = params.node();
                     let sent = commands.publish(DriverCommand {
                         header: Header {
                             stamp: Time::from_ns(system_now_ns()),
                             frame_id: String::new(),
                         },
-                        accelerator: params.f64("accelerator"),
-                        brake: params.f64("brake"),
+                        accelerator: pedals.accelerator,
+                        brake: pedals.brake,
                     });
                     commands_sent += u64::from(sent.is_ok());
                 }

@@ -11,7 +11,8 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use ros2_client::{NodeOptions, ParameterValue};
+use ros2_client::parameters::{ParameterType, ParameterValue};
+use ros2_client::NodeOptions;
 use serde_yaml::{Mapping, Value};
 
 use crate::config::{self, ConfigError};
@@ -19,74 +20,334 @@ use crate::model::Params;
 
 use super::args::ParamSource;
 
-/// A node parameter that is not a model parameter.
+/// A node parameter that is not a model parameter: declared once, in the node's
+/// [`node_parameters!`] table, which feeds the parameter services (`ros2 param describe`), the
+/// checks and `--help`.
 #[derive(Debug, Clone)]
 pub struct NodeParam {
     pub name: &'static str,
     /// Default value; its variant is the parameter's ROS type.
     pub default: ParameterValue,
-    /// May change while the node runs (otherwise set it on the command line).
+    /// Unit of a quantity (`Hz`, `s`); empty when the value is not one.
+    pub unit: &'static str,
+    /// What it does, in one sentence (the table's doc comment).
+    pub description: &'static str,
+    /// The values it takes besides its type.
+    pub range: Range,
+    /// May change while the node runs (otherwise it is read-only: set it on the command line).
     pub runtime: bool,
-    /// Extra check beyond the type.
-    pub check: fn(&ParameterValue) -> Result<(), String>,
 }
 
-impl NodeParam {
-    pub fn new(name: &'static str, default: ParameterValue) -> Self {
-        Self {
-            name,
-            default,
-            runtime: false,
-            check: |_| Ok(()),
+/// The values a node parameter takes besides its type.
+#[derive(Debug, Clone, Copy)]
+pub enum Range {
+    Any,
+    /// `from ≤ x ≤ to`, or `from < x ≤ to` when `from_open` (ROS ranges are closed: the open end
+    /// is said in `additional_constraints`).
+    Float {
+        from: f64,
+        to: f64,
+        from_open: bool,
+    },
+    /// `from ≤ x ≤ to`.
+    Int {
+        from: i64,
+        to: i64,
+    },
+    /// One of these words.
+    OneOf(&'static [&'static str]),
+    /// A text the function checks (a cycle or route it must be able to load); `""` is "none".
+    Text(fn(&str) -> Result<(), String>),
+}
+
+impl Range {
+    /// `> 0` (and finite).
+    pub const POSITIVE: Range = Range::Float {
+        from: 0.0,
+        to: f64::INFINITY,
+        from_open: true,
+    };
+    /// `≥ 0` (and finite).
+    pub const NON_NEGATIVE: Range = Range::Float {
+        from: 0.0,
+        to: f64::INFINITY,
+        from_open: false,
+    };
+    /// A pedal position, `0 ≤ x ≤ 1`.
+    pub const FRACTION: Range = Range::Float {
+        from: 0.0,
+        to: 1.0,
+        from_open: false,
+    };
+    /// A count, `≥ 1`.
+    pub const COUNT: Range = Range::Int {
+        from: 1,
+        to: i64::MAX,
+    };
+
+    /// The rule in words, for error messages, `--help` and `additional_constraints`.
+    pub fn rule(&self) -> String {
+        match *self {
+            Range::Any => String::new(),
+            Range::Float {
+                from,
+                to,
+                from_open,
+            } => {
+                let low = if from_open { ">" } else { ">=" };
+                if to.is_infinite() {
+                    format!("{low} {from}")
+                } else if from_open {
+                    format!("in ({from}, {to}]")
+                } else {
+                    format!("in [{from}, {to}]")
+                }
+            }
+            Range::Int { from, to } if to == i64::MAX => format!(">= {from}"),
+            Range::Int { from, to } => format!("in {from}..={to}"),
+            Range::OneOf(words) => format!(
+                "one of {}",
+                words
+                    .iter()
+                    .map(|w| format!("`{w}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Range::Text(_) => String::new(),
         }
     }
 
-    /// Changeable while running.
-    pub fn runtime(mut self) -> Self {
-        self.runtime = true;
-        self
-    }
-
-    pub fn check(mut self, check: fn(&ParameterValue) -> Result<(), String>) -> Self {
-        self.check = check;
-        self
+    /// Check a value that already has the parameter's type.
+    fn check(&self, value: &ParameterValue) -> Result<(), String> {
+        let fail = || Err(format!("must be {}, got {}", self.rule(), show(value)));
+        match (*self, value) {
+            (
+                Range::Float {
+                    from,
+                    to,
+                    from_open,
+                },
+                ParameterValue::Double(x),
+            ) => {
+                let above = if from_open { *x > from } else { *x >= from };
+                if x.is_finite() && above && *x <= to {
+                    Ok(())
+                } else {
+                    fail()
+                }
+            }
+            (Range::Int { from, to }, ParameterValue::Integer(x)) => {
+                if (from..=to).contains(x) {
+                    Ok(())
+                } else {
+                    fail()
+                }
+            }
+            (Range::OneOf(words), ParameterValue::String(s)) => {
+                if words.contains(&s.as_str()) {
+                    Ok(())
+                } else {
+                    fail()
+                }
+            }
+            (Range::Text(check), ParameterValue::String(s)) if !s.is_empty() => check(s),
+            _ => Ok(()),
+        }
     }
 }
 
-/// Checks for [`NodeParam::check`].
-pub mod checks {
-    use ros2_client::ParameterValue;
-
-    pub fn positive(v: &ParameterValue) -> Result<(), String> {
-        match v {
-            ParameterValue::Double(x) if x.is_finite() && *x > 0.0 => Ok(()),
-            ParameterValue::Integer(x) if *x > 0 => Ok(()),
-            other => Err(format!("must be > 0, got {other:?}")),
-        }
+/// A parameter value as a user writes it (`0.5`, `true`, `"odom"`, `[1.0, 2.0]`), never as the
+/// Rust enum prints.
+pub fn show(value: &ParameterValue) -> String {
+    fn list<T: std::fmt::Display>(items: &[T]) -> String {
+        let items: Vec<String> = items.iter().map(T::to_string).collect();
+        format!("[{}]", items.join(", "))
     }
-
-    pub fn non_negative(v: &ParameterValue) -> Result<(), String> {
-        match v {
-            ParameterValue::Double(x) if x.is_finite() && *x >= 0.0 => Ok(()),
-            ParameterValue::Integer(x) if *x >= 0 => Ok(()),
-            other => Err(format!("must be >= 0, got {other:?}")),
-        }
+    match value {
+        ParameterValue::NotSet => "no value".into(),
+        ParameterValue::Boolean(b) => b.to_string(),
+        ParameterValue::Integer(i) => i.to_string(),
+        ParameterValue::Double(d) => format!("{d:?}"),
+        ParameterValue::String(s) => format!("{s:?}"),
+        ParameterValue::ByteArray(a) => list(a),
+        ParameterValue::BooleanArray(a) => list(a),
+        ParameterValue::IntegerArray(a) => list(a),
+        ParameterValue::DoubleArray(a) => format!("{a:?}"),
+        ParameterValue::StringArray(a) => format!("{a:?}"),
     }
+}
 
-    pub fn fraction(v: &ParameterValue) -> Result<(), String> {
-        match v {
-            ParameterValue::Double(x) if (0.0..=1.0).contains(x) => Ok(()),
-            other => Err(format!("must be in [0, 1], got {other:?}")),
+/// A ROS parameter type in words.
+pub fn type_words(t: ParameterType) -> &'static str {
+    match t {
+        ParameterType::NotSet => "no value",
+        ParameterType::Bool => "true or false",
+        ParameterType::Integer => "an integer",
+        ParameterType::Double => "a number",
+        ParameterType::String => "a text",
+        ParameterType::ByteArray => "a list of bytes",
+        ParameterType::BoolArray => "a list of true/false",
+        ParameterType::IntegerArray => "a list of integers",
+        ParameterType::DoubleArray => "a list of numbers",
+        ParameterType::StringArray => "a list of texts",
+    }
+}
+
+/// Whether a node parameter may change while the node runs: the last word of a table row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Change {
+    /// Read at start-up: read-only while the node runs.
+    Restart,
+    Runtime,
+}
+
+/// The Rust types a node parameter can have, and their ROS value.
+pub trait ParamType: Sized {
+    fn to_value(&self) -> ParameterValue;
+    fn from_value(value: &ParameterValue) -> Option<Self>;
+}
+
+impl ParamType for f64 {
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Double(*self)
+    }
+    fn from_value(value: &ParameterValue) -> Option<Self> {
+        match value {
+            ParameterValue::Double(x) => Some(*x),
+            _ => None,
         }
     }
 }
+
+impl ParamType for i64 {
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Integer(*self)
+    }
+    fn from_value(value: &ParameterValue) -> Option<Self> {
+        match value {
+            ParameterValue::Integer(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl ParamType for bool {
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::Boolean(*self)
+    }
+    fn from_value(value: &ParameterValue) -> Option<Self> {
+        match value {
+            ParameterValue::Boolean(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl ParamType for String {
+    fn to_value(&self) -> ParameterValue {
+        ParameterValue::String(self.clone())
+    }
+    fn from_value(value: &ParameterValue) -> Option<Self> {
+        match value {
+            ParameterValue::String(x) => Some(x.clone()),
+            _ => None,
+        }
+    }
+}
+
+/// A node's parameters as a typed struct, and the table they are declared in.
+pub trait ParamTable: Sized {
+    /// Every parameter, in declaration order.
+    fn table() -> Vec<NodeParam>;
+    /// The struct from resolved values (a missing or mistyped value — which the checks on every
+    /// source rule out — reads as the default).
+    fn read(values: &BTreeMap<String, ParameterValue>) -> Self;
+}
+
+/// The ROS name of a table field (`r#loop` is `loop`).
+pub fn ros_name(field: &'static str) -> &'static str {
+    field.strip_prefix("r#").unwrap_or(field)
+}
+
+/// Declare a node's parameters once: a typed struct whose fields are the parameters, and its
+/// [`ParamTable`] (default, unit, range, description from the doc comment, and whether it may
+/// change at run time). `use field: Group;` embeds another table (shared by several nodes).
+///
+/// ```ignore
+/// node_parameters! {
+///     /// The example node's parameters.
+///     pub struct ExampleParams {
+///         /// Steps per second.
+///         rate_hz: f64 = 100.0, "Hz", Range::POSITIVE, Restart;
+///         use stall: StallParams;
+///     }
+/// }
+/// ```
+macro_rules! node_parameters {
+    (
+        $(#[doc = $sdoc:literal])*
+        pub struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])+
+                $field:ident : $ty:ty = $default:expr, $unit:literal, $range:expr, $change:ident;
+            )*
+            $(use $gfield:ident : $gty:ty;)*
+        }
+    ) => {
+        $(#[doc = $sdoc])*
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct $name {
+            $( $(#[doc = $doc])+ pub $field: $ty, )*
+            $( pub $gfield: $gty, )*
+        }
+
+        impl $crate::ros::params::ParamTable for $name {
+            fn table() -> Vec<$crate::ros::params::NodeParam> {
+                #[allow(unused_mut)]
+                let mut table = vec![$(
+                    $crate::ros::params::NodeParam {
+                        name: $crate::ros::params::ros_name(stringify!($field)),
+                        default: $crate::ros::params::ParamType::to_value(&<$ty>::from($default)),
+                        unit: $unit,
+                        description: concat!($($doc),+).trim_start(),
+                        range: $range,
+                        runtime: $crate::ros::params::Change::$change
+                            == $crate::ros::params::Change::Runtime,
+                    }
+                ),*];
+                $( table.extend(<$gty as $crate::ros::params::ParamTable>::table()); )*
+                table
+            }
+
+            fn read(
+                values: &std::collections::BTreeMap<String, ros2_client::ParameterValue>,
+            ) -> Self {
+                Self {
+                    $( $field: values
+                        .get($crate::ros::params::ros_name(stringify!($field)))
+                        .and_then(<$ty as $crate::ros::params::ParamType>::from_value)
+                        .unwrap_or_else(|| <$ty>::from($default)), )*
+                    $( $gfield: <$gty as $crate::ros::params::ParamTable>::read(values), )*
+                }
+            }
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                <Self as $crate::ros::params::ParamTable>::read(&Default::default())
+            }
+        }
+    };
+}
+
+pub(crate) use node_parameters;
 
 /// The built-in parameter every node has.
 pub const USE_SIM_TIME: &str = "use_sim_time";
 
 /// What the node has been configured with; shared between the parameter callbacks and the
 /// node's loop.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Current {
     /// Whole model parameter tree (nested mappings), always valid.
     model_tree: Value,
@@ -157,8 +418,8 @@ pub fn to_yaml(value: &ParameterValue) -> Value {
 fn coerce(spec: &NodeParam, value: &Value) -> Result<ParameterValue, String> {
     let wrong = || {
         format!(
-            "expected a {:?}, got `{}`",
-            spec.default.to_parameter_type(),
+            "expected {}, got `{}`",
+            type_words(spec.default.to_parameter_type()),
             serde_yaml::to_string(value).unwrap_or_default().trim()
         )
     };
@@ -175,7 +436,27 @@ fn coerce(spec: &NodeParam, value: &Value) -> Result<ParameterValue, String> {
         (ParameterValue::String(_), Value::Bool(b)) => ParameterValue::String(b.to_string()),
         _ => return Err(wrong()),
     };
-    (spec.check)(&out)?;
+    spec.range.check(&out)?;
+    Ok(out)
+}
+
+/// A value set at run time in the declared type of a node parameter (an integer is accepted
+/// for a double, as `ros2 param set NAME 50` sends one), checked against its range.
+fn coerce_runtime(spec: &NodeParam, value: &ParameterValue) -> Result<ParameterValue, String> {
+    let out = match (&spec.default, value) {
+        (ParameterValue::Double(_), ParameterValue::Integer(i)) => {
+            ParameterValue::Double(*i as f64)
+        }
+        (default, v) if default.to_parameter_type() == v.to_parameter_type() => v.clone(),
+        _ => {
+            return Err(format!(
+                "expected {}, got {}",
+                type_words(spec.default.to_parameter_type()),
+                show(value)
+            ))
+        }
+    };
+    spec.range.check(&out)?;
     Ok(out)
 }
 
@@ -323,41 +604,71 @@ impl ParamHandle {
         self.lock().version
     }
 
+    /// The node's parameters as its typed struct (current values).
+    pub fn node<T: ParamTable>(&self) -> T {
+        T::read(&self.lock().node)
+    }
+
+    /// `use_sim_time`, as resolved at start-up.
+    pub fn use_sim_time(&self) -> bool {
+        matches!(
+            self.lock().node.get(USE_SIM_TIME),
+            Some(ParameterValue::Boolean(true))
+        )
+    }
+
+    /// The current value of any parameter (`NotSet` for a name the node does not have).
     pub fn get(&self, name: &str) -> ParameterValue {
-        self.lock()
-            .node
-            .get(name)
-            .cloned()
-            .unwrap_or(ParameterValue::NotSet)
+        let current = self.lock();
+        if let Some(v) = current.node.get(name) {
+            return v.clone();
+        }
+        if self.with_model && self.model_keys.iter().any(|k| k == name) {
+            return tree_value(&current.model_tree, name)
+                .and_then(|v| to_parameter(&v))
+                .unwrap_or(ParameterValue::NotSet);
+        }
+        ParameterValue::NotSet
     }
 
-    pub fn f64(&self, name: &str) -> f64 {
-        match self.get(name) {
-            ParameterValue::Double(x) => x,
-            ParameterValue::Integer(i) => i as f64,
-            other => panic!("parameter {name} is not a number: {other:?}"),
+    /// Every parameter name: the node's own, then the model's.
+    pub fn names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.lock().node.keys().cloned().collect();
+        if self.with_model {
+            names.extend(self.model_keys.iter().cloned());
         }
+        names
     }
 
-    pub fn i64(&self, name: &str) -> i64 {
-        match self.get(name) {
-            ParameterValue::Integer(i) => i,
-            other => panic!("parameter {name} is not an integer: {other:?}"),
+    /// What `ros2 param describe NAME` shows.
+    pub fn describe(&self, name: &str) -> Descriptor {
+        let value = self.get(name);
+        let mut d = Descriptor {
+            name: name.to_string(),
+            kind: value.to_parameter_type(),
+            description: String::new(),
+            constraints: String::new(),
+            read_only: true,
+            range: Range::Any,
+        };
+        if name == USE_SIM_TIME {
+            d.description =
+                "Take time from /clock instead of the wall clock (read at start-up).".into();
+        } else if let Some(spec) = self.specs.iter().find(|s| s.name == name) {
+            d.description = with_unit(spec.description, spec.unit);
+            d.read_only = !spec.runtime;
+            d.range = spec.range;
+            d.constraints = spec.range.rule();
+        } else if matches!(value, ParameterValue::NotSet) {
+            d.description = "not a parameter of this node".into();
+        } else {
+            d.description = model_description(name);
+            d.read_only = false;
+            d.constraints = "checked with the whole model parameter set, as a parameter file is \
+                             (README \"Parameters\")"
+                .into();
         }
-    }
-
-    pub fn bool(&self, name: &str) -> bool {
-        match self.get(name) {
-            ParameterValue::Boolean(b) => b,
-            other => panic!("parameter {name} is not a bool: {other:?}"),
-        }
-    }
-
-    pub fn string(&self, name: &str) -> String {
-        match self.get(name) {
-            ParameterValue::String(s) => s,
-            other => panic!("parameter {name} is not a string: {other:?}"),
-        }
+        d
     }
 
     /// The model parameter set with `name` changed, validated as a whole.
@@ -378,41 +689,46 @@ impl ParamHandle {
     }
 
     /// Would setting `name` to `value` be accepted? `Ok(None)` when it changes nothing.
-    fn check(&self, name: &str, value: &ParameterValue) -> Result<Option<Change>, String> {
+    fn check(&self, name: &str, value: &ParameterValue) -> Result<Option<Update>, String> {
         let current = self.lock();
+        let read_only = || {
+            format!("`{name}` cannot change while the node runs; restart it with -p {name}:=VALUE")
+        };
         if name == USE_SIM_TIME {
-            // ros2-client checks and stores it itself; the nodes read it once, at start-up.
-            return Ok(None);
+            // Read once, at start-up, to choose the clock.
+            return if current.node.get(name) == Some(value) {
+                Ok(None)
+            } else {
+                Err(read_only())
+            };
         }
         if let Some(spec) = self.specs.iter().find(|s| s.name == name) {
-            if current.node.get(name) == Some(value) {
+            let value = coerce_runtime(spec, value)?;
+            if current.node.get(name) == Some(&value) {
                 return Ok(None);
             }
             if !spec.runtime {
-                return Err(format!(
-                    "`{name}` cannot change while the node runs; restart it with -p {name}:=VALUE"
-                ));
+                return Err(read_only());
             }
-            (spec.check)(value)?;
-            return Ok(Some(Change::Node(name.to_string(), value.clone())));
+            return Ok(Some(Update::Node(name.to_string(), value)));
         }
         if self.with_model && self.model_keys.iter().any(|k| k == name) {
             let (tree, params) = self.candidate_model(&current, name, value)?;
             if *current.model == params {
                 return Ok(None);
             }
-            return Ok(Some(Change::Model(tree, Box::new(params))));
+            return Ok(Some(Update::Model(tree, Box::new(params))));
         }
         Err(format!("`{name}` is not a parameter of this node"))
     }
 
-    fn apply(&self, change: Change) {
+    fn apply(&self, change: Update) {
         let mut current = self.lock();
         match change {
-            Change::Node(name, value) => {
+            Update::Node(name, value) => {
                 current.node.insert(name, value);
             }
-            Change::Model(tree, params) => {
+            Update::Model(tree, params) => {
                 current.model_tree = tree;
                 current.model = Arc::from(params);
             }
@@ -420,49 +736,144 @@ impl ParamHandle {
         current.version += 1;
     }
 
-    /// Every parameter to declare on the node: the node's own, then the model's.
-    pub fn declarations(&self) -> Vec<(String, ParameterValue)> {
-        let current = self.lock();
-        let mut out: Vec<(String, ParameterValue)> = current
-            .node
-            .iter()
-            .map(|(k, v)| (k.clone(), v.clone()))
-            .collect();
-        if self.with_model {
-            for (key, value) in config::flatten(&current.model) {
-                let value = to_parameter(&value)
-                    .unwrap_or_else(|| panic!("model parameter {key} has no ROS type"));
-                out.push((key, value));
-            }
+    /// Set one parameter (a `set_parameters` entry): the reason when refused; the value now in
+    /// force when accepted.
+    pub fn set(&self, name: &str, value: &ParameterValue) -> Result<ParameterValue, String> {
+        if let Some(change) = self.check(name, value)? {
+            self.apply(change);
         }
-        out
+        Ok(self.get(name))
     }
 
-    /// Node options with every parameter declared and the validator and set action wired to
-    /// this handle.
-    pub fn node_options(&self, options: NodeOptions) -> NodeOptions {
-        let mut options = options;
-        for (name, value) in self.declarations() {
-            options = options.declare_parameter(&name, value);
+    /// Set several parameters, all or none (`set_parameters_atomically`).
+    pub fn set_all(&self, values: &[(String, ParameterValue)]) -> Result<(), String> {
+        // Each is checked on top of the ones before it, on a copy, before any is applied.
+        let trial = ParamHandle {
+            current: Arc::new(Mutex::new(self.lock().clone())),
+            ..self.clone()
+        };
+        for (name, value) in values {
+            trial
+                .set(name, value)
+                .map_err(|r| format!("`{name}`: {r}"))?;
         }
-        let validator = self.clone();
-        let setter = self.clone();
+        let trial = trial.lock().clone();
+        let mut current = self.lock();
+        if trial.version != current.version {
+            current.model_tree = trial.model_tree;
+            current.model = trial.model;
+            current.node = trial.node;
+            current.version += 1;
+        }
+        Ok(())
+    }
+
+    /// Every parameter to declare on the node: the node's own, then the model's.
+    pub fn declarations(&self) -> Vec<(String, ParameterValue)> {
+        self.names()
+            .into_iter()
+            .map(|name| {
+                let value = self.get(&name);
+                (name, value)
+            })
+            .collect()
+    }
+
+    /// Node options with `use_sim_time` declared. The parameter services are the node's own
+    /// ([`super::param_services`]): ros2-client's cannot describe a parameter.
+    pub fn node_options(&self, options: NodeOptions) -> NodeOptions {
         options
-            .parameter_validator(Box::new(move |name, value| {
-                validator.check(name, value).map(|_| ())
-            }))
-            .parameter_set_action(Box::new(move |name, value| {
-                // Checked again: another set may have landed between validation and now.
-                if let Some(change) = setter.check(name, value)? {
-                    setter.apply(change);
-                }
-                Ok(())
-            }))
+            .declare_parameter(USE_SIM_TIME, ParameterValue::Boolean(self.use_sim_time()))
+            .start_parameter_services(false)
+    }
+}
+
+/// The value at a dotted key of a parameter tree.
+fn tree_value(tree: &Value, key: &str) -> Option<Value> {
+    let mut node = tree;
+    for part in key.split('.') {
+        node = node.get(part)?;
+    }
+    Some(node.clone())
+}
+
+/// A description with its unit, as `ros2 param describe` shows it.
+fn with_unit(description: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        description.to_string()
+    } else {
+        format!("{description} [{unit}]")
+    }
+}
+
+/// What `ros2 param describe` shows for a parameter.
+#[derive(Debug, Clone)]
+pub struct Descriptor {
+    pub name: String,
+    pub kind: ParameterType,
+    pub description: String,
+    pub constraints: String,
+    pub read_only: bool,
+    pub range: Range,
+}
+
+/// The comment params/safari.yaml gives a model key (unit and source), by dotted key: the
+/// comment on the key's line, or the comment block just above it.
+fn model_comments() -> &'static BTreeMap<String, String> {
+    static COMMENTS: std::sync::OnceLock<BTreeMap<String, String>> = std::sync::OnceLock::new();
+    COMMENTS.get_or_init(|| {
+        let mut out = BTreeMap::new();
+        // (indent, key) of the groups enclosing the current line.
+        let mut groups: Vec<(usize, String)> = Vec::new();
+        let mut above: Vec<String> = Vec::new();
+        for line in Params::SAFARI_YAML.lines() {
+            let indent = line.len() - line.trim_start().len();
+            let text = line.trim();
+            if let Some(comment) = text.strip_prefix('#') {
+                above.push(comment.trim().to_string());
+                continue;
+            }
+            let Some((key, rest)) = text.split_once(':') else {
+                above.clear();
+                continue;
+            };
+            groups.retain(|(i, _)| *i < indent);
+            let (value, comment) = match rest.split_once(" #") {
+                Some((v, c)) => (v.trim(), c.trim().to_string()),
+                None => (rest.trim(), above.join(" ")),
+            };
+            above.clear();
+            if value.is_empty() {
+                groups.push((indent, key.to_string()));
+                continue;
+            }
+            // The file's top two levels are the node section and `ros__parameters`.
+            let path: Vec<&str> = groups
+                .iter()
+                .map(|(_, k)| k.as_str())
+                .skip(2)
+                .chain([key])
+                .collect();
+            out.insert(path.join("."), comment);
+        }
+        out
+    })
+}
+
+/// A model parameter's description: its comment in params/safari.yaml, or else what its name says
+/// (a key the file leaves to the model's defaults).
+fn model_description(key: &str) -> String {
+    match model_comments().get(key) {
+        Some(c) if !c.is_empty() => format!("Model parameter (params/safari.yaml): {c}"),
+        _ => format!(
+            "Model parameter, not set in params/safari.yaml (the model's default applies); the \
+             unit is the last word of its name"
+        ),
     }
 }
 
 #[derive(Debug)]
-enum Change {
+enum Update {
     Node(String, ParameterValue),
     Model(Value, Box<Params>),
 }
@@ -474,15 +885,28 @@ mod tests {
     /// A parameter of another node.
     const FOREIGN: &[&str] = &["input_mode_of_another_node"];
 
+    node_parameters! {
+        /// A node's table, for the tests.
+        pub struct TestParams {
+            /// Steps per second.
+            rate_hz: f64 = 100.0, "Hz", Range::POSITIVE, Restart;
+            /// Timeout.
+            command_timeout_s: f64 = 0.5, "s", Range::POSITIVE, Runtime;
+            /// Mode.
+            input_mode: String = "command", "", Range::OneOf(&["command", "reference"]), Restart;
+            /// Lockstep.
+            lockstep: bool = false, "", Range::Any, Restart;
+            /// A keyword as a name.
+            r#loop: bool = false, "", Range::Any, Restart;
+        }
+    }
+
     fn specs() -> Vec<NodeParam> {
-        vec![
-            NodeParam::new("rate_hz", ParameterValue::Double(100.0)).check(checks::positive),
-            NodeParam::new("command_timeout_s", ParameterValue::Double(0.5))
-                .runtime()
-                .check(checks::positive),
-            NodeParam::new("input_mode", ParameterValue::String("command".into())),
-            NodeParam::new("lockstep", ParameterValue::Boolean(false)),
-        ]
+        TestParams::table()
+    }
+
+    fn own(p: &ParamHandle) -> TestParams {
+        p.node()
     }
 
     fn over(key: &str, yaml: &str) -> ParamSource {
@@ -511,7 +935,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(p.model().vehicle.mass_kg, 1600.0, "the file came after -p");
-        assert_eq!(p.f64("rate_hz"), 200.0, "-p came after the file");
+        assert_eq!(own(&p).rate_hz, 200.0, "-p came after the file");
         let p = ParamHandle::resolve(
             specs(),
             true,
@@ -521,11 +945,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(p.model().vehicle.mass_kg, 1500.0);
-        assert_eq!(
-            p.f64("rate_hz"),
-            50.0,
-            "an integer is accepted for a double"
-        );
+        assert_eq!(own(&p).rate_hz, 50.0, "an integer is accepted for a double");
     }
 
     #[test]
@@ -548,7 +968,8 @@ mod tests {
                 fqn,
             )
             .unwrap()
-            .f64("rate_hz")
+            .node::<TestParams>()
+            .rate_hz
         };
         assert_eq!(rate("/car1/vehicle_plant"), 20.0);
         assert_eq!(rate("/car2/vehicle_plant"), 30.0);
@@ -578,7 +999,12 @@ mod tests {
         let e = err(&[over("rate_hz", "0")]);
         assert!(e.contains("-p rate_hz") && e.contains("> 0"), "{e}");
         let e = err(&[over("lockstep", "3")]);
-        assert!(e.contains("expected a Bool"), "{e}");
+        assert!(e.contains("expected true or false, got `3`"), "{e}");
+        let e = err(&[over("input_mode", "fast")]);
+        assert!(
+            e.contains("must be one of `command`, `reference`, got \"fast\""),
+            "{e}"
+        );
     }
 
     #[test]
@@ -634,10 +1060,95 @@ mod tests {
         let reason = p
             .check("command_timeout_s", &ParameterValue::Double(-1.0))
             .unwrap_err();
-        assert!(reason.contains("> 0"), "{reason}");
+        assert_eq!(reason, "must be > 0, got -1.0");
+        let reason = p
+            .check("command_timeout_s", &ParameterValue::String("x".into()))
+            .unwrap_err();
+        assert_eq!(reason, "expected a number, got \"x\"");
+        // An integer is taken for a double, as `ros2 param set NAME 2` sends one.
+        p.set("command_timeout_s", &ParameterValue::Integer(2))
+            .unwrap();
+        assert_eq!(own(&p).command_timeout_s, 2.0);
+        let reason = p
+            .check(USE_SIM_TIME, &ParameterValue::Boolean(true))
+            .unwrap_err();
+        assert!(
+            reason.contains("cannot change while the node runs"),
+            "{reason}"
+        );
         assert!(p
-            .check("command_timeout_s", &ParameterValue::Double(2.0))
+            .check("command_timeout_s", &ParameterValue::Double(3.0))
             .unwrap()
             .is_some());
+    }
+
+    #[test]
+    fn every_parameter_is_described_with_its_unit_range_and_mutability() {
+        let p = ParamHandle::resolve(specs(), true, FOREIGN, &[], "/vehicle_plant").unwrap();
+        let d = p.describe("rate_hz");
+        assert_eq!(d.description, "Steps per second. [Hz]");
+        assert!(d.read_only);
+        assert_eq!(d.constraints, "> 0");
+        assert!(matches!(d.range, Range::Float { from, from_open: true, .. } if from == 0.0));
+        let d = p.describe("command_timeout_s");
+        assert!(!d.read_only);
+        assert_eq!(p.describe("loop").kind, ParameterType::Bool);
+        // Model keys: their comment in params/safari.yaml, unit and source.
+        let d = p.describe("vehicle.mass_kg");
+        assert!(
+            d.description.contains("kg, paper (vehicle with driver)"),
+            "{}",
+            d.description
+        );
+        assert!(!d.read_only);
+        let d = p.describe("motor.torque_curve_rpm");
+        assert!(
+            d.description.contains("Torque–speed envelope: ASSUMED"),
+            "{}",
+            d.description
+        );
+        let d = p.describe("battery.soc_min");
+        assert!(d.description.contains("0.98 − 0.85"), "{}", d.description);
+        for name in p.names() {
+            let d = p.describe(&name);
+            assert!(!d.description.is_empty(), "{name}");
+            assert_ne!(d.kind, ParameterType::NotSet, "{name}");
+        }
+        assert_eq!(p.describe("bogus").kind, ParameterType::NotSet);
+    }
+
+    #[test]
+    fn atomic_sets_apply_all_or_nothing() {
+        let p = ParamHandle::resolve(specs(), true, FOREIGN, &[], "/vehicle_plant").unwrap();
+        let v0 = p.version();
+        let err = p
+            .set_all(&[
+                ("vehicle.mass_kg".into(), ParameterValue::Double(1500.0)),
+                ("rate_hz".into(), ParameterValue::Double(10.0)),
+            ])
+            .unwrap_err();
+        assert!(err.starts_with("`rate_hz`: "), "{err}");
+        assert_eq!((p.model().vehicle.mass_kg, p.version()), (1400.0, v0));
+        p.set_all(&[
+            ("vehicle.mass_kg".into(), ParameterValue::Double(1500.0)),
+            ("command_timeout_s".into(), ParameterValue::Double(1.0)),
+        ])
+        .unwrap();
+        assert_eq!(p.model().vehicle.mass_kg, 1500.0);
+        assert_eq!(own(&p).command_timeout_s, 1.0);
+        assert!(p.version() > v0);
+    }
+
+    #[test]
+    fn values_are_shown_as_a_user_writes_them() {
+        assert_eq!(show(&ParameterValue::Double(0.0)), "0.0");
+        assert_eq!(
+            show(&ParameterValue::String("refrence".into())),
+            "\"refrence\""
+        );
+        assert_eq!(
+            show(&ParameterValue::DoubleArray(vec![1.0, 2.5])),
+            "[1.0, 2.5]"
+        );
     }
 }

@@ -22,6 +22,7 @@
 //! `summary_file` if set, and exits.
 
 use std::borrow::Cow;
+use std::collections::BTreeMap;
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::Arc;
@@ -31,7 +32,7 @@ use anyhow::Context as _;
 use futures::stream::BoxStream;
 use futures::StreamExt;
 use ros2_client::qos::WhenFull;
-use ros2_client::{MessageInfo, ParameterValue, Publisher, Subscription};
+use ros2_client::{MessageInfo, Publisher, Subscription};
 use serde::Serialize;
 
 use crate::cycle::Cycle;
@@ -44,96 +45,106 @@ use super::clock::{
 };
 use super::limits::LimitLog;
 use super::msgs::{
-    BatteryState, Clock, DriverCommand, Float64, Odometry, RosType, Time, VehicleState,
+    full_type_name, BatteryState, Clock, DriverCommand, Exact, Float64, Odometry, RosType, Time,
+    VehicleState,
 };
 use super::node::{shutdown_signal, RosNode};
-use super::params::{checks, NodeParam, ParamHandle, USE_SIM_TIME};
+use super::node::{NodeDoc, TopicDoc};
+use super::params::{node_parameters, ParamHandle, ParamTable, Range};
 use super::plant_topics::{
     self, Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
     MOTOR_TORQUE, ODOM, SPEED, STATE,
 };
 use super::report::{self, Frames, StepContext};
-use super::safety::{check_pedals, check_reference, CommandGate, Freshness};
-use super::stall::{StallWatch, WRITER_STALL_S};
+use super::safety::{self, check_pedals, check_reference, CommandGate, Freshness};
+use super::stall::{StallParams, StallWatch};
 
 pub const NAME: &str = "vehicle_plant";
 
-pub const RATE_HZ: &str = "rate_hz";
-pub const SUBSTEPS: &str = "substeps";
-pub const INPUT_MODE: &str = "input_mode";
-pub const LOCKSTEP: &str = "lockstep";
-pub const COMMAND_TIMEOUT_S: &str = "command_timeout_s";
-pub const TIMEOUT_BRAKE: &str = "timeout_brake";
-pub const FRAME_ID: &str = "frame_id";
-pub const CHILD_FRAME_ID: &str = "child_frame_id";
-pub const BATTERY_FRAME_ID: &str = "battery_frame_id";
-pub const CYCLE: &str = "cycle";
-pub const ROUTE: &str = "route";
-pub const LOOP: &str = "loop";
-pub const END_TIME_S: &str = "end_time_s";
-pub const LOCKSTEP_REPUBLISH_S: &str = "lockstep_republish_s";
-pub const SUMMARY_FILE: &str = "summary_file";
-/// SCHED_FIFO priority of the stepping loop on the wall clock (0: the ordinary scheduler).
-pub const RT_PRIORITY: &str = "rt_priority";
+fn route_check(path: &str) -> Result<(), String> {
+    Route::load(std::path::Path::new(path))
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
 
-fn rt_priority_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::Integer(p) if (0..=99).contains(p) => Ok(()),
-        other => Err(format!("must be an integer in 0..=99, got {other:?}")),
+fn cycle_check(name: &str) -> Result<(), String> {
+    Cycle::load(name).map(|_| ()).map_err(|e| e.to_string())
+}
+
+node_parameters! {
+    /// The plant's node parameters (the model's are declared beside them).
+    pub struct PlantParams {
+        /// Steps per second of plant time (each step is `substeps` model steps).
+        rate_hz: f64 = 100.0, "Hz", Range::POSITIVE, Restart;
+        /// Model steps per plant step (the model step is 1 / (rate_hz · substeps), at most 0.1 s).
+        substeps: i64 = 1, "", Range::Int { from: 1, to: 1_000_000 }, Restart;
+        /// Pedal commands from the graph, or a reference speed followed by the built-in driver.
+        input_mode: String = "command", "", Range::OneOf(&["command", "reference"]), Restart;
+        /// Step only when the driver answers the published state; publish /clock.
+        lockstep: bool = false, "", Range::Any, Restart;
+        /// Plant time without a valid command after which the timeout command applies.
+        command_timeout_s: f64 = 0.5, "s", Range::POSITIVE, Runtime;
+        /// Brake pedal applied while commands have timed out (the accelerator is released).
+        timeout_brake: f64 = 0.0, "", Range::FRACTION, Runtime;
+        /// frame_id of odom and vehicle/state.
+        frame_id: String = "odom", "", Range::Any, Runtime;
+        /// child_frame_id of odom.
+        child_frame_id: String = "base_link", "", Range::Any, Runtime;
+        /// frame_id of battery/state.
+        battery_frame_id: String = "battery", "", Range::Any, Runtime;
+        /// Cycle for reference mode and for the road grade: a built-in name (`ev_plant cycles`) or a CSV; empty for none.
+        cycle: String = "", "", Range::Text(cycle_check), Restart;
+        /// Route CSV (distance_m, grade_pct): grade by distance driven; empty for none.
+        route: String = "", "", Range::Text(route_check), Restart;
+        /// Start the cycle again when it ends.
+        r#loop: bool = false, "", Range::Any, Restart;
+        /// Plant time after which the node stops (0: run until stopped, or to the cycle's end in lockstep).
+        end_time_s: f64 = 0.0, "s", Range::NON_NEGATIVE, Restart;
+        /// Lockstep: wall time between republishing the waiting state and clock.
+        lockstep_republish_s: f64 = 0.1, "s", Range::POSITIVE, Restart;
+        /// File the end-of-run summary (JSON) is written to; empty for none.
+        summary_file: String = "", "", Range::Any, Restart;
+        /// SCHED_FIFO priority of the stepping loop on the wall clock (0: the ordinary scheduler).
+        rt_priority: i64 = 0, "", Range::Int { from: 0, to: 99 }, Restart;
+        use stall: StallParams;
     }
 }
 
-fn input_mode_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::String(s) if s == "command" || s == "reference" => Ok(()),
-        other => Err(format!("must be `command` or `reference`, got {other:?}")),
-    }
-}
+/// The topics the plant reads, named once for [`create_io`] and `--help`.
+const CMD_DRIVER: Topic<DriverCommand> = Topic::new(safety::CMD_DRIVER);
+const CMD_ACCELERATOR: Topic<Float64> = Topic::new(safety::CMD_ACCELERATOR);
+const CMD_BRAKE: Topic<Float64> = Topic::new(safety::CMD_BRAKE);
+const REFERENCE_SPEED: Topic<Float64> = Topic::new(safety::REFERENCE_SPEED);
+const CLOCK_INPUT: Topic<Clock> = Topic::new("/clock");
 
-fn route_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::String(s) if s.is_empty() => Ok(()),
-        ParameterValue::String(s) => Route::load(std::path::Path::new(s))
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
-        other => Err(format!("must be a route CSV path, got {other:?}")),
+/// The plant executable: parameters, topics, an example.
+pub fn doc() -> NodeDoc {
+    let mut topics = vec![
+        TopicDoc::subscribes(CMD_DRIVER.graph(), "input_mode command"),
+        TopicDoc::subscribes(CMD_ACCELERATOR.graph(), "input_mode command, not lockstep"),
+        TopicDoc::subscribes(CMD_BRAKE.graph(), "input_mode command, not lockstep"),
+        TopicDoc::subscribes(
+            REFERENCE_SPEED.graph(),
+            "input_mode reference without a cycle",
+        ),
+        TopicDoc::subscribes(CLOCK_INPUT.graph(), "use_sim_time, not lockstep"),
+    ];
+    for topic in plant_topics::OUTPUTS {
+        let when = if topic.name == CLOCK.name {
+            "lockstep"
+        } else {
+            ""
+        };
+        topics.push(TopicDoc::publishes(topic, when));
     }
-}
-
-fn cycle_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::String(s) if s.is_empty() => Ok(()),
-        ParameterValue::String(s) => Cycle::load(s).map(|_| ()).map_err(|e| e.to_string()),
-        other => Err(format!("must be a cycle name or CSV path, got {other:?}")),
+    NodeDoc {
+        name: NAME,
+        about: "the vehicle model stepped in real time, on /clock, or in lockstep with its driver",
+        params: PlantParams::table(),
+        with_model: true,
+        topics,
+        example: "vehicle_plant --ros-args -p input_mode:=reference -p cycle:=wltc_class3b -p vehicle.mass_kg:=1500.0",
     }
-}
-
-/// The plant's node parameters (the model's are declared beside them).
-pub fn parameters() -> Vec<NodeParam> {
-    use ParameterValue::{Boolean, Double, Integer, String as Str};
-    vec![
-        NodeParam::new(RATE_HZ, Double(100.0)).check(checks::positive),
-        NodeParam::new(SUBSTEPS, Integer(1)).check(checks::positive),
-        NodeParam::new(INPUT_MODE, Str("command".into())).check(input_mode_check),
-        NodeParam::new(LOCKSTEP, Boolean(false)),
-        NodeParam::new(COMMAND_TIMEOUT_S, Double(0.5))
-            .runtime()
-            .check(checks::positive),
-        NodeParam::new(TIMEOUT_BRAKE, Double(0.0))
-            .runtime()
-            .check(checks::fraction),
-        NodeParam::new(FRAME_ID, Str("odom".into())).runtime(),
-        NodeParam::new(CHILD_FRAME_ID, Str("base_link".into())).runtime(),
-        NodeParam::new(BATTERY_FRAME_ID, Str("battery".into())).runtime(),
-        NodeParam::new(CYCLE, Str(String::new())).check(cycle_check),
-        NodeParam::new(ROUTE, Str(String::new())).check(route_check),
-        NodeParam::new(LOOP, Boolean(false)),
-        NodeParam::new(END_TIME_S, Double(0.0)).check(checks::non_negative),
-        NodeParam::new(LOCKSTEP_REPUBLISH_S, Double(0.1)).check(checks::positive),
-        super::stall::parameter(),
-        NodeParam::new(SUMMARY_FILE, Str(String::new())),
-        NodeParam::new(RT_PRIORITY, Integer(0)).check(rt_priority_check),
-    ]
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -188,11 +199,12 @@ struct Publishers {
     clock: Option<Publisher<Clock>>,
 }
 
+/// Inputs are read as [`Exact`] messages: a payload of another size is not taken for one.
 struct Subscriptions {
-    command: Option<Subscription<DriverCommand>>,
-    accelerator: Option<Subscription<Float64>>,
-    brake: Option<Subscription<Float64>>,
-    reference: Option<Subscription<Float64>>,
+    command: Option<Subscription<Exact<DriverCommand>>>,
+    accelerator: Option<Subscription<Exact<Float64>>>,
+    brake: Option<Subscription<Exact<Float64>>>,
+    reference: Option<Subscription<Exact<Float64>>>,
     clock: Option<Subscription<Clock>>,
 }
 
@@ -303,8 +315,12 @@ pub struct PlantSummary {
     pub clamped_commands: u32,
     pub lockstep_stale_commands: u64,
     pub lockstep_future_commands: u64,
-    /// Command messages read (`cmd/driver`, `cmd/accelerator`, `cmd/brake`; real-time modes).
+    /// Command messages read (`cmd/driver`, `cmd/accelerator`, `cmd/brake`; every mode,
+    /// undecodable ones included).
     pub commands_received: u64,
+    /// Per input topic the plant subscribed to: messages that did not decode as the topic's
+    /// type (also counted in `rejected_commands`).
+    pub undecodable_messages: BTreeMap<String, u64>,
     /// Wall clock only: the largest delay from a step's due instant to the loop taking it [ms].
     pub step_lag_max_ms: f64,
     /// Wall time from the first step to the last (s) (waiting for a driver to join is not
@@ -357,6 +373,8 @@ struct Plant {
     limit_log: LimitLog,
     /// `cmd/driver`, `cmd/accelerator` and `cmd/brake` messages read (valid or not).
     commands_received: u64,
+    /// The input topics subscribed to (for the summary's per-topic counts).
+    inputs: Vec<&'static str>,
     /// Largest delay from a wall-clock step's due instant to the loop taking it [ns]: what a
     /// flood of commands or a loaded machine does to the loop.
     step_lag_max_ns: u64,
@@ -371,8 +389,9 @@ impl Plant {
     fn new(node: &RosNode) -> anyhow::Result<Self> {
         let p = &node.params;
         let model = p.model();
-        let rate_hz = p.f64(RATE_HZ);
-        let substeps = u32::try_from(p.i64(SUBSTEPS)).context("substeps")?;
+        let own: PlantParams = p.node();
+        let rate_hz = own.rate_hz;
+        let substeps = u32::try_from(own.substeps).context("substeps")?;
         let tick_dt_s = 1.0 / rate_hz;
         let model_dt_s = tick_dt_s / f64::from(substeps);
         if !(model_dt_s > 0.0 && model_dt_s <= crate::sim::MAX_DT_S) {
@@ -381,27 +400,25 @@ impl Plant {
                 crate::sim::MAX_DT_S
             );
         }
-        let mode = if p.string(INPUT_MODE) == "reference" {
+        let mode = if own.input_mode == "reference" {
             Mode::Reference
         } else {
             Mode::Command
         };
-        let cycle_name = p.string(CYCLE);
-        let cycle = if cycle_name.is_empty() {
+        let cycle = if own.cycle.is_empty() {
             None
         } else {
-            Some(CycleClock::new(Cycle::load(&cycle_name)?, p.bool(LOOP)))
+            Some(CycleClock::new(Cycle::load(&own.cycle)?, own.r#loop))
         };
-        let route_path = p.string(ROUTE);
-        let route = if route_path.is_empty() {
+        let route = if own.route.is_empty() {
             None
         } else {
             Some((
-                Route::load(std::path::Path::new(&route_path))?,
+                Route::load(std::path::Path::new(&own.route))?,
                 RouteCursor::default(),
             ))
         };
-        let end_s = p.f64(END_TIME_S);
+        let end_s = own.end_time_s;
         let state = State::new(&model);
         let last = report::outputs_at_rest(&model, &state);
         let soc_start = state.battery.soc;
@@ -418,7 +435,7 @@ impl Plant {
             cycle,
             route,
             mode,
-            lockstep: p.bool(LOCKSTEP),
+            lockstep: own.lockstep,
             tick_dt_s,
             model_dt_s,
             substeps,
@@ -435,12 +452,13 @@ impl Plant {
             stepping: None,
             limit_log: LimitLog::default(),
             commands_received: 0,
+            inputs: Vec::new(),
             step_lag_max_ns: 0,
             states_published: 0,
             steps_caught_up: 0,
             publishes_failed: 0,
             writers_replaced: 0,
-            stall: StallWatch::new(p.f64(WRITER_STALL_S)),
+            stall: StallWatch::new(own.stall.writer_stall_s),
         };
         plant.read_runtime_params();
         plant.ctx = plant.context_at(0, Pedals::default(), true);
@@ -449,13 +467,13 @@ impl Plant {
 
     /// Node parameters that may change at run time.
     fn read_runtime_params(&mut self) {
-        let p = &self.params;
-        self.timeout_ns = (p.f64(COMMAND_TIMEOUT_S) * 1e9).round() as u64;
-        self.timeout_brake = p.f64(TIMEOUT_BRAKE);
+        let p: PlantParams = self.params.node();
+        self.timeout_ns = (p.command_timeout_s * 1e9).round() as u64;
+        self.timeout_brake = p.timeout_brake;
         self.frames = Frames {
-            odom: p.string(FRAME_ID),
-            base: p.string(CHILD_FRAME_ID),
-            battery: p.string(BATTERY_FRAME_ID),
+            odom: p.frame_id,
+            base: p.child_frame_id,
+            battery: p.battery_frame_id,
         };
     }
 
@@ -533,8 +551,10 @@ impl Plant {
                 let (p, timed_out, line) =
                     self.gate
                         .effective(now_ns, self.timeout_ns, self.timeout_brake);
-                if let Some(line) = line {
-                    node.warn(&line);
+                match line {
+                    Some((true, line)) => node.warn(&line),
+                    Some((false, line)) => node.info(&line),
+                    None => {}
                 }
                 (p, timed_out)
             }
@@ -668,15 +688,51 @@ impl Plant {
         Ok(())
     }
 
-    fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
+    /// The message of a sample read from `topic`, or `None` (counted and logged once per
+    /// burst) when it did not decode as the topic's type.
+    fn decoded<M: RosType>(
+        &mut self,
+        node: &RosNode,
+        topic: &'static str,
+        sample: ros2_client::ReadResult<(Exact<M>, MessageInfo)>,
+    ) -> Option<M> {
+        match sample {
+            Ok((message, _)) => Some(message.0),
+            Err(ros2_client::ReadError::Deserialization { reason }) => {
+                let line = self
+                    .gate
+                    .bad
+                    .undecodable(topic, &full_type_name::<M>(), &reason);
+                if let Some(line) = line {
+                    node.warn(&line);
+                }
+                None
+            }
+            Err(other) => {
+                node.warn(&format!("{topic}: a sample could not be read: {other}"));
+                None
+            }
+        }
+    }
+
+    /// A command sample arrived (decodable or not): counted in every mode.
+    fn command_sample<M: RosType>(
+        &mut self,
+        node: &RosNode,
+        topic: &'static str,
+        sample: ros2_client::ReadResult<(Exact<M>, MessageInfo)>,
+    ) -> Option<M> {
         self.commands_received += 1;
+        self.decoded(node, topic, sample)
+    }
+
+    fn on_command(&mut self, node: &RosNode, now_ns: u64, cmd: &DriverCommand) {
         if let Some(line) = self.gate.command(now_ns, cmd.accelerator, cmd.brake) {
             node.warn(&line);
         }
     }
 
     fn on_pedal(&mut self, node: &RosNode, now_ns: u64, value: f64, is_brake: bool) {
-        self.commands_received += 1;
         if let Some(line) = self.gate.pedal(now_ns, value, is_brake) {
             node.warn(&line);
         }
@@ -689,7 +745,7 @@ impl Plant {
             self.reference.fresh.touch(now_ns);
             self.reference.since_step = true;
         }
-        if let Some(line) = self.gate.bad.record("reference_speed", verdict) {
+        if let Some(line) = self.gate.bad.record(safety::REFERENCE_SPEED, verdict) {
             node.warn(&line);
         }
     }
@@ -716,6 +772,19 @@ impl Plant {
             lockstep_stale_commands: self.lockstep_gate.stale,
             lockstep_future_commands: self.lockstep_gate.future,
             commands_received: self.commands_received,
+            undecodable_messages: self
+                .inputs
+                .iter()
+                .map(|topic| {
+                    let count = self
+                        .gate
+                        .bad
+                        .per_topic()
+                        .find(|(t, _)| t == topic)
+                        .map_or(0, |(_, c)| c.undecodable);
+                    (topic.to_string(), count)
+                })
+                .collect(),
             step_lag_max_ms: self.step_lag_max_ns as f64 * 1e-6,
             wall_time_s: self
                 .stepping
@@ -752,29 +821,29 @@ fn create_io(
     let command_mode = plant.mode == Mode::Command;
     let subs = Subscriptions {
         command: if command_mode {
-            Some(node.subscription("cmd/driver")?)
+            Some(node.subscription(CMD_DRIVER.name)?)
         } else {
             None
         },
         // Unstamped pedals cannot be paired with a lockstep step.
         accelerator: if command_mode && !lockstep {
-            Some(node.subscription("cmd/accelerator")?)
+            Some(node.subscription(CMD_ACCELERATOR.name)?)
         } else {
             None
         },
         brake: if command_mode && !lockstep {
-            Some(node.subscription("cmd/brake")?)
+            Some(node.subscription(CMD_BRAKE.name)?)
         } else {
             None
         },
         reference: if !command_mode && plant.cycle.is_none() {
-            Some(node.subscription("reference_speed")?)
+            Some(node.subscription(REFERENCE_SPEED.name)?)
         } else {
             None
         },
         clock: if use_sim_time && !lockstep {
             Some(node.subscription_with(
-                "/clock",
+                CLOCK_INPUT.name,
                 // As rclpy's time source subscribes: best effort matches any /clock publisher.
                 ros2_client::QosProfile::subscription_default(),
             )?)
@@ -788,18 +857,28 @@ fn create_io(
 /// The incoming streams of one run, and the shutdown signal.
 struct Streams<'a> {
     shutdown: Pin<Box<dyn Future<Output = &'static str> + Send>>,
-    commands: Incoming<'a, DriverCommand>,
-    accelerators: Incoming<'a, Float64>,
-    brakes: Incoming<'a, Float64>,
-    references: Incoming<'a, Float64>,
+    commands: Incoming<'a, Exact<DriverCommand>>,
+    accelerators: Incoming<'a, Exact<Float64>>,
+    brakes: Incoming<'a, Exact<Float64>>,
+    references: Incoming<'a, Exact<Float64>>,
     clocks: Incoming<'a, Clock>,
 }
 
 /// Run the plant node until a signal (or the end of a lockstep run).
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let mut plant = Plant::new(&node)?;
-    let use_sim_time = node.params.bool(USE_SIM_TIME);
+    let use_sim_time = node.params.use_sim_time();
+    let own: PlantParams = node.params.node();
     let (mut pubs, subs) = create_io(&mut node, &plant, use_sim_time)?;
+    plant.inputs = [
+        (subs.command.is_some(), CMD_DRIVER.name),
+        (subs.accelerator.is_some(), CMD_ACCELERATOR.name),
+        (subs.brake.is_some(), CMD_BRAKE.name),
+        (subs.reference.is_some(), REFERENCE_SPEED.name),
+    ]
+    .into_iter()
+    .filter_map(|(subscribed, topic)| subscribed.then_some(topic))
+    .collect();
     let clock_kind = if plant.lockstep {
         "lockstep (publishing /clock)"
     } else if use_sim_time {
@@ -839,7 +918,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             TimeSource::Sim(SimSchedule::default())
         } else {
             // The DDS threads exist already: only this loop (and what it starts) goes real-time.
-            let priority = node.params.i64(RT_PRIORITY) as i32;
+            let priority = i32::try_from(own.rt_priority)?;
             if priority > 0 {
                 if let Err(e) = set_realtime_priority(priority) {
                     node.warn(&format!("rt_priority {priority}: {e}; stepping without it"));
@@ -853,7 +932,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let summary = plant.summary();
     let json = serde_json::to_string(&summary)?;
     node.info(&format!("stopping ({reason}): {json}"));
-    let path = node.params.string(SUMMARY_FILE);
+    let path = own.summary_file;
     if !path.is_empty() {
         crate::output::write_file(std::path::Path::new(&path), format!("{json}\n").as_bytes())
             .with_context(|| format!("{path}: cannot write the summary"))?;
@@ -880,7 +959,7 @@ async fn run_lockstep(
     plant.origin_ns = 0;
     plant.ctx = plant.context_at(0, Pedals::default(), false);
     plant.publish_watched(node, pubs)?;
-    let period = Duration::from_secs_f64(node.params.f64(LOCKSTEP_REPUBLISH_S));
+    let period = Duration::from_secs_f64(node.params.node::<PlantParams>().lockstep_republish_s);
     let republish = tokio::time::sleep(period);
     tokio::pin!(republish);
     // Reference mode on the plant's own cycle needs nobody: it runs as fast as it can.
@@ -906,13 +985,13 @@ async fn run_lockstep(
             biased;
             sig = &mut s.shutdown => return Ok(sig),
             msg = next(&mut s.commands) => {
-                let Ok((cmd, _)) = msg else { continue };
+                let Some(cmd) = plant.command_sample(node, CMD_DRIVER.name, msg) else { continue };
                 let current = plant.lockstep_gate.classify(cmd.header.stamp.to_ns(), plant.stamp_ns())
                     == StampMatch::Current;
                 if current {
                     // A rejected command (None) still takes the step, with the timeout command.
                     let (pedals, verdict) = check_pedals(cmd.accelerator, cmd.brake);
-                    if let Some(line) = plant.gate.bad.record("cmd/driver", verdict) {
+                    if let Some(line) = plant.gate.bad.record(CMD_DRIVER.name, verdict) {
                         node.warn(&line);
                     }
                     plant.step(node, Some(pedals));
@@ -920,7 +999,7 @@ async fn run_lockstep(
                 current
             }
             msg = next(&mut s.references) => {
-                let Ok((reference, _)) = msg else { continue };
+                let Some(reference) = plant.decoded(node, REFERENCE_SPEED.name, msg) else { continue };
                 let now = plant.stamp_ns();
                 plant.on_reference(node, now, reference.data);
                 let fresh = plant.reference.since_step;
@@ -1007,16 +1086,24 @@ async fn run_real_time(
                 }
             }
             msg = next(&mut s.commands) => {
-                if let Ok((cmd, _)) = msg { plant.on_command(node, now(clock_ns), &cmd) }
+                if let Some(cmd) = plant.command_sample(node, CMD_DRIVER.name, msg) {
+                    plant.on_command(node, now(clock_ns), &cmd)
+                }
             }
             msg = next(&mut s.accelerators) => {
-                if let Ok((v, _)) = msg { plant.on_pedal(node, now(clock_ns), v.data, false) }
+                if let Some(v) = plant.command_sample(node, CMD_ACCELERATOR.name, msg) {
+                    plant.on_pedal(node, now(clock_ns), v.data, false)
+                }
             }
             msg = next(&mut s.brakes) => {
-                if let Ok((v, _)) = msg { plant.on_pedal(node, now(clock_ns), v.data, true) }
+                if let Some(v) = plant.command_sample(node, CMD_BRAKE.name, msg) {
+                    plant.on_pedal(node, now(clock_ns), v.data, true)
+                }
             }
             msg = next(&mut s.references) => {
-                if let Ok((v, _)) = msg { plant.on_reference(node, now(clock_ns), v.data) }
+                if let Some(v) = plant.decoded(node, REFERENCE_SPEED.name, msg) {
+                    plant.on_reference(node, now(clock_ns), v.data)
+                }
             }
         }
     }

@@ -46,7 +46,7 @@ impl<M> Clone for Topic<M> {
 impl<M> Copy for Topic<M> {}
 
 impl<M: RosType> Topic<M> {
-    const fn new(name: &'static str) -> Self {
+    pub const fn new(name: &'static str) -> Self {
         Self {
             name,
             message: PhantomData,

@@ -11,15 +11,14 @@
 
 use std::time::{Duration, Instant};
 
-use ros2_client::ParameterValue;
+use super::params::{node_parameters, Range};
 
-use super::params::{checks, NodeParam};
-
-/// Node parameter (plant and driver): seconds of refusals after which a writer is replaced.
-pub const WRITER_STALL_S: &str = "writer_stall_s";
-
-pub fn parameter() -> NodeParam {
-    NodeParam::new(WRITER_STALL_S, ParameterValue::Double(1.0)).check(checks::positive)
+node_parameters! {
+    /// The parameter of a node that replaces wedged writers (plant and driver).
+    pub struct StallParams {
+        /// Time a writer may refuse every message before it is replaced by a new one.
+        writer_stall_s: f64 = 1.0, "s", Range::POSITIVE, Restart;
+    }
 }
 
 /// How long a node's writers have refused every message. Writers are bits of a mask (a node

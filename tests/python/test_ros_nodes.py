@@ -71,12 +71,24 @@ def test_rclpy_sees_nodes_topics_and_types(bins, spawn, probe):
         return all(t in topics and ty in topics[t] for t, ty in expected.items())
 
     wait_until(all_there, DISCOVERY_TIMEOUT_S, "every topic with its type")
-    plant_pubs = dict(probe.node.get_publisher_names_and_types_by_node("vehicle_plant", "/"))
+
+    # Each node's own endpoints, waited for one by one: the topic list above can be complete
+    # before a given node's endpoint is discovered (driver_model's subscription alone lists
+    # /reference_speed; drive_cycle's writer was seen 12-56 ms later in 3 of 20 rounds). An
+    # endpoint that never reaches rclpy's graph still fails here, after the discovery timeout.
+    def view(kind, node):
+        get = getattr(probe.node, f"get_{kind}_names_and_types_by_node")
+        return dict(get(node, "/"))
+
+    plant_pubs = wait_until(lambda: (v := view("publisher", "vehicle_plant")).get("/vehicle/state") and v,
+                            DISCOVERY_TIMEOUT_S, "vehicle_plant's vehicle/state writer")
     assert plant_pubs["/vehicle/state"] == ["ev_plant/msg/VehicleState"]
-    driver_subs = dict(probe.node.get_subscriber_names_and_types_by_node("driver_model", "/"))
-    assert "/vehicle/state" in driver_subs and "/reference_speed" in driver_subs
-    cycle_pubs = dict(probe.node.get_publisher_names_and_types_by_node("drive_cycle", "/"))
-    assert "/reference_speed" in cycle_pubs
+    wait_until(lambda: {"/vehicle/state", "/reference_speed"} <= set(view("subscriber", "driver_model")),
+               DISCOVERY_TIMEOUT_S, lambda: f"driver_model's readers (seen: {view('subscriber', 'driver_model')})")
+    cycle_pubs = wait_until(lambda: (v := view("publisher", "drive_cycle")).get("/reference_speed") and v,
+                            DISCOVERY_TIMEOUT_S,
+                            lambda: f"drive_cycle's reference_speed writer (seen: {view('publisher', 'drive_cycle')})")
+    assert cycle_pubs["/reference_speed"] == ["std_msgs/msg/Float64"]
 
 
 # --- commands, braking, timeout -------------------------------------------------------------------
@@ -145,7 +157,10 @@ def test_accelerate_brake_to_rest_then_time_out(bins, spawn, probe):
     waited = time.monotonic() - stopped
     assert 0.4 < waited < 2.0, waited
     assert timed_out.accelerator_cmd == 0.0 and timed_out.brake_cmd == pytest.approx(0.2)
-    assert "nothing valid" in plant.stderr()
+    log = plant.stderr()
+    assert "nothing valid" in log and "accelerator released, brake 0.2 (timeout_brake)" in log, log
+    # The first command after start is no resumption: a healthy start warns about nothing.
+    assert "resumed" not in log and log.count("[WARN]") == 1, log
 
 
 def test_plain_pedal_topics(bins, spawn, probe):
@@ -215,6 +230,50 @@ def test_bad_commands_never_reach_the_state(bins, spawn, probe):
     assert last.clamped_commands >= 4, last.clamped_commands  # 7.0, -1, both, brake 7.0, -3.0
     log = plant.stderr()
     assert "rejected" in log and log.count("rejected:") < 20, "logged once per burst, not per message"
+
+
+def test_payloads_of_another_type_are_refused_and_counted_per_topic(bins, spawn, probe, tmp_path):
+    """A peer that puts a Bool on cmd/accelerator (a payload shorter than a Float64's), 1e308
+    (far outside [0, 1]), or a DriverCommand with a 1 KB tail on cmd/driver never moves the pedals;
+    each topic's undecodable messages are counted in the summary and logged once per burst,
+    naming the topic. (Fast DDS refuses to send more than 8 bytes on a Float64 topic, so the too
+    long Float64 is the unit tests'.)"""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Bool
+
+    DriverCommand, VehicleState, Odometry, BatteryState, Float64 = msg_types()
+    summary_path = tmp_path / "plant.json"
+    plant = spawn([bins["vehicle_plant"], *ros_args(f"summary_file:={summary_path}")], name="plant")
+    states = probe.subscribe(VehicleState, "/vehicle/state")
+    accel = probe.publisher(Float64, "/cmd/accelerator")
+    cmd = probe.publisher(DriverCommand, "/cmd/driver")
+    probe.wait_for_subscribers(accel)
+    probe.wait_for_subscribers(cmd)
+    wait_until(lambda: states.count() > 0, DISCOVERY_TIMEOUT_S, "vehicle/state")
+    short = serialize_message(Bool(data=True))
+    tailed = serialize_message(driver_command(0.9, 0.0)) + bytes(1024)
+    rounds = 60
+    for _ in range(rounds):
+        accel.publish(short)  # raw bytes: rclpy publishes them as they are
+        accel.publish(Float64(data=1e308))
+        cmd.publish(tailed)
+        time.sleep(0.02)
+    time.sleep(0.3)
+    msgs = states.messages()
+    assert all(m.accelerator_cmd == 0.0 for m in msgs), "a bad payload moved the accelerator"
+    # Most of them, not all: the plant's reader keeps the last 10 of a topic (qos_depth).
+    assert msgs[-1].rejected_commands >= 3 * rounds // 2, msgs[-1].rejected_commands
+    plant.proc.send_signal(signal.SIGINT)
+    assert plant.wait(timeout=15) == 0, plant.output()
+    summary = json.loads(summary_path.read_text())
+    undecodable = summary["undecodable_messages"]
+    assert set(undecodable) == {"cmd/driver", "cmd/accelerator", "cmd/brake"}, undecodable
+    assert undecodable["cmd/accelerator"] >= rounds // 2 and undecodable["cmd/driver"] >= rounds // 2, undecodable
+    assert undecodable["cmd/brake"] == 0, undecodable
+    log = plant.stderr()
+    assert log.count("cmd/accelerator: rejected: not a std_msgs/msg/Float64") == 1, log
+    assert log.count("cmd/driver: rejected: not a ev_plant/msg/DriverCommand") == 1, log
+    assert "cmd/brake:" not in log, "bad accelerator samples are not reported as the brake's"
 
 
 # --- following a cycle ----------------------------------------------------------------------------
@@ -376,6 +435,9 @@ def test_lockstep_equals_the_offline_run_bit_for_bit(bins, spawn, probe, tmp_pat
         assert stamp_ns(final.header) == 120_000_000_000
         assert max(c.clock.sec for c in clocks.messages()) == 120
         assert summary["lockstep_future_commands"] == 0
+        # Counted in lockstep as in every mode: every step took a command the driver sent.
+        assert summary["commands_received"] >= 12000, summary
+        assert summary["undecodable_messages"] == {"cmd/driver": 0}, summary
     rate = summary["steps"] / summary["wall_time_s"]
     print(f"lockstep {loop}: {summary['steps']} steps in {summary['wall_time_s']:.2f} s ({rate:.0f} steps/s)")
 
@@ -423,6 +485,40 @@ def set_param(probe, client, name, value):
     return response.results[0]
 
 
+def test_every_parameter_is_described_to_rclpy(bins, spawn, probe):
+    """`ros2 param describe` (rclpy's describe_parameters) gets a description with the unit, the
+    type, the range, and read-only for what needs a restart, for every parameter of every node."""
+    from rcl_interfaces.msg import ParameterType
+
+    spawn([bins["vehicle_plant"]], name="plant")
+    spawn([bins["drive_cycle"]], name="cycle")
+    client = param_client(probe, "/vehicle_plant")
+    names = probe.call(client.list_parameters(), what="list").result.names
+    described = probe.call(client.describe_parameters(names), what="describe").descriptors
+    assert [d.name for d in described] == list(names)
+    by_name = {d.name: d for d in described}
+    for d in described:
+        assert d.description and "missing" not in d.description, (d.name, d.description)
+        assert d.type != ParameterType.PARAMETER_NOT_SET, d.name
+    rate = by_name["rate_hz"]
+    assert rate.type == ParameterType.PARAMETER_DOUBLE and rate.read_only
+    assert rate.description.endswith("[Hz]"), rate.description
+    assert rate.floating_point_range[0].from_value == 0.0 and math.isinf(rate.floating_point_range[0].to_value)
+    assert rate.additional_constraints == "> 0"
+    brake = by_name["timeout_brake"]
+    assert not brake.read_only, "changeable while running"
+    assert (brake.floating_point_range[0].from_value, brake.floating_point_range[0].to_value) == (0.0, 1.0)
+    substeps = by_name["substeps"]
+    assert substeps.type == ParameterType.PARAMETER_INTEGER and substeps.integer_range[0].from_value == 1
+    assert "`command`, `reference`" in by_name["input_mode"].additional_constraints
+    mass = by_name["vehicle.mass_kg"]
+    assert "kg, paper" in mass.description and not mass.read_only, mass.description
+    cycle_client = param_client(probe, "/drive_cycle")
+    d = probe.call(cycle_client.describe_parameters(["rate_hz", "cycle"]), what="describe").descriptors
+    assert d[0].description.startswith("References published per second") and d[0].read_only
+    assert "built-in name" in d[1].description
+
+
 def test_parameters_list_get_set_from_rclpy(bins, spawn, probe):
     DriverCommand, VehicleState, Odometry, BatteryState, Float64 = msg_types()
     spawn([bins["vehicle_plant"]], name="plant")
@@ -451,6 +547,10 @@ def test_parameters_list_get_set_from_rclpy(bins, spawn, probe):
     assert not r.successful and "cannot change while the node runs" in r.reason, r.reason
     r = set_param(probe, client, "vehicle.mass_kg", "heavy")
     assert not r.successful
+    r = set_param(probe, client, "timeout_brake", "firm")
+    assert not r.successful and r.reason == 'expected a number, got "firm"', r.reason
+    r = set_param(probe, client, "timeout_brake", 1.5)
+    assert not r.successful and r.reason == "must be in [0, 1], got 1.5", r.reason
     assert get_params(probe, client, ["vehicle.mass_kg", "battery.cells_series"]) == [1400.0, 30]
 
     # A valid change while driving applies at the next step: double the mass, the same pedal
