@@ -100,9 +100,13 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         }
     ));
     let mut ended = false;
+    let (mut published, mut refused) = (0u64, 0u64);
     let mut publish = |node: &RosNode, t_ns: u64| {
         let (v, _) = cycle.sample(t_ns);
-        let _ = publisher.publish(Float64 { data: v });
+        match publisher.publish(Float64 { data: v }) {
+            Ok(()) => published += 1,
+            Err(_) => refused += 1,
+        }
         if !ended && cycle.finished(t_ns) {
             ended = true;
             node.info("cycle finished; holding its last value");
@@ -140,6 +144,9 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             }
         }
     };
-    node.info(&format!("stopping ({reason})"));
+    drop(publish);
+    node.info(&format!(
+        "stopping ({reason}): {published} references published, {refused} refused"
+    ));
     Ok(())
 }

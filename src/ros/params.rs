@@ -1,7 +1,9 @@
 //! ROS parameters: the model's (every key of [`config::flatten`], nested names such as
 //! `vehicle.mass_kg`) and each node's own (`rate_hz`, `input_mode`, …), resolved at start-up from
-//! the embedded defaults, `--params-file` and `-p` in command-line order, then declared on the
-//! node and served by its parameter services.
+//! the embedded defaults, `--params-file` and `-p` in command-line order, then served by the
+//! node's parameter services ([`super::param_services`]). A node's own parameters are declared
+//! once, in a [`node_parameters!`] table: the typed struct the node reads, and the descriptions,
+//! units and ranges that `ros2 param describe` and `--help` show.
 //!
 //! A change at run time is validated against the whole set — the candidate model parameters are
 //! rebuilt and run through [`config::params_from_tree`], the same checks a parameter file gets —
@@ -713,6 +715,21 @@ impl ParamHandle {
             return Ok(Some(Update::Node(name.to_string(), value)));
         }
         if self.with_model && self.model_keys.iter().any(|k| k == name) {
+            let declared = tree_value(&current.model_tree, name)
+                .and_then(|v| to_parameter(&v))
+                .map_or(ParameterType::NotSet, |v| v.to_parameter_type());
+            let widened = matches!(
+                (declared, value.to_parameter_type()),
+                (ParameterType::Double, ParameterType::Integer)
+                    | (ParameterType::DoubleArray, ParameterType::IntegerArray)
+            );
+            if declared != value.to_parameter_type() && !widened {
+                return Err(format!(
+                    "expected {}, got {}",
+                    type_words(declared),
+                    show(value)
+                ));
+            }
             let (tree, params) = self.candidate_model(&current, name, value)?;
             if *current.model == params {
                 return Ok(None);
@@ -1046,6 +1063,14 @@ mod tests {
         assert_eq!(p.model().vehicle.mass_kg, 1500.0);
         assert!(p.version() > v0);
 
+        let reason = p
+            .check("vehicle.mass_kg", &ParameterValue::String("heavy".into()))
+            .unwrap_err();
+        assert_eq!(reason, "expected a number, got \"heavy\"");
+        assert!(p
+            .check("vehicle.mass_kg", &ParameterValue::Integer(1450))
+            .unwrap()
+            .is_some());
         let reason = p
             .check("battery.cells_series", &ParameterValue::Integer(7))
             .unwrap_err();
