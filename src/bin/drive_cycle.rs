@@ -1,4 +1,4 @@
-//! `drive_cycle`: see [`ev_plant::ros::drive_cycle`]. Usage: `drive_cycle [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
+//! `drive_cycle`: see [`ev_plant::ros::drive_cycle`]. Usage: `drive_cycle --help` (parameters, topics, an example) or `drive_cycle [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
 
 use std::process::ExitCode;
 

@@ -1,4 +1,4 @@
-//! `driver_model`: see [`ev_plant::ros::driver`]. Usage: `driver_model [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
+//! `driver_model`: see [`ev_plant::ros::driver`]. Usage: `driver_model --help` (parameters, topics, an example) or `driver_model [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
 
 use std::process::ExitCode;
 

@@ -1,4 +1,4 @@
-//! `pedal_operator`: see [`ev_plant::ros::operator`]. Usage: `pedal_operator [--ros-args -p accelerator:=0.5 -p duration_s:=10 --enclave /ev/operator ...]`.
+//! `pedal_operator`: see [`ev_plant::ros::operator`]. Usage: `pedal_operator --help` (parameters, topics, an example) or `pedal_operator [--ros-args -p accelerator:=0.5 -p duration_s:=10 --enclave /ev/operator ...]`.
 
 use std::process::ExitCode;
 

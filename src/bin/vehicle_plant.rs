@@ -1,4 +1,4 @@
-//! `vehicle_plant`: see [`ev_plant::ros::plant`]. Usage: `vehicle_plant [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
+//! `vehicle_plant`: see [`ev_plant::ros::plant`]. Usage: `vehicle_plant --help` (parameters, topics, an example) or `vehicle_plant [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
 
 use std::process::ExitCode;
 

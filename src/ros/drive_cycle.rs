@@ -144,7 +144,6 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             }
         }
     };
-    drop(publish);
     node.info(&format!(
         "stopping ({reason}): {published} references published, {refused} refused"
     ));

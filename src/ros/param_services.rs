@@ -27,17 +27,15 @@ fn service_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-type Srv<Req, Resp> = Server<Req, Resp>;
-
 /// The servers of one node.
 pub struct ParamServices {
     node_name: String,
-    list: Srv<rcl::ListParametersRequest, rcl::ListParametersResponse>,
-    get: Srv<rcl::GetParametersRequest, rcl::GetParametersResponse>,
-    types: Srv<rcl::GetParameterTypesRequest, rcl::GetParameterTypesResponse>,
-    set: Srv<rcl::SetParametersRequest, rcl::SetParametersResponse>,
-    set_atomically: Srv<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
-    describe: Srv<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
+    list: Server<rcl::ListParametersRequest, rcl::ListParametersResponse>,
+    get: Server<rcl::GetParametersRequest, rcl::GetParametersResponse>,
+    types: Server<rcl::GetParameterTypesRequest, rcl::GetParameterTypesResponse>,
+    set: Server<rcl::SetParametersRequest, rcl::SetParametersResponse>,
+    set_atomically: Server<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
+    describe: Server<rcl::DescribeParametersRequest, rcl::DescribeParametersResponse>,
     events: Publisher<raw::ParameterEvent>,
 }
 
@@ -46,7 +44,7 @@ fn server<Req, Resp>(
     fully_qualified: &str,
     service: &str,
     type_name: &str,
-) -> anyhow::Result<Srv<Req, Resp>>
+) -> anyhow::Result<Server<Req, Resp>>
 where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,

@@ -882,10 +882,9 @@ fn model_comments() -> &'static BTreeMap<String, String> {
 fn model_description(key: &str) -> String {
     match model_comments().get(key) {
         Some(c) if !c.is_empty() => format!("Model parameter (params/safari.yaml): {c}"),
-        _ => format!(
-            "Model parameter, not set in params/safari.yaml (the model's default applies); the \
-             unit is the last word of its name"
-        ),
+        _ => "Model parameter, not set in params/safari.yaml (the model's default applies); the \
+              unit is the last word of its name"
+            .to_string(),
     }
 }
 
