@@ -7,10 +7,14 @@
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`table`]: the CSV format and error that cycles and routes share.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
+//! - [`study`]: sweep grids, objectives and the evaluation of one grid point.
+//! - [`catalog`]: every parameter key with its unit and description.
 
+pub mod catalog;
 pub mod config;
 pub mod cycle;
 pub mod model;
 pub mod route;
 pub mod sim;
+pub mod study;
 pub mod table;
