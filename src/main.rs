@@ -4,7 +4,7 @@ mod cli;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(
@@ -38,12 +38,30 @@ enum Command {
     Sweep(cli::sweep::SweepArgs),
 }
 
+/// `--dt -0.01` is a value to range-check, not an unknown option `-0`, in every subcommand.
+fn negative_numbers_are_values(command: clap::Command) -> clap::Command {
+    command
+        .allow_negative_numbers(true)
+        .mut_subcommands(negative_numbers_are_values)
+}
+
+fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Cli {
+    let matches = negative_numbers_are_values(Cli::command()).get_matches_from(args);
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // Output into a closed pipe (`ev_plant cycles | head -1`) ends the process quietly, as
+    // Unix tools end, instead of a panic on the failed print.
+    // SAFETY: setting a signal's disposition to its default, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let cli = parse(std::env::args_os());
     // No subcommand: the main job, the safari vehicle on the default cycle.
     let command = match cli.command {
         Some(command) => command,
-        None => Cli::parse_from(["ev_plant", "simulate"])
+        None => parse(["ev_plant".into(), "simulate".into()])
             .command
             .expect("simulate parses"),
     };

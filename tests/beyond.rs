@@ -132,7 +132,7 @@ fn sample_loss_map_loads_over_the_vehicle_and_closes_the_ledger() {
     let (_, constant) = run_all(&with(&[]), &Cycle::built_in("wltc_class1").unwrap(), 0.01);
     assert!(s.ledger_closure_error < 1e-10);
     // The illustrative PM drive is better than the paper's 0.855 almost everywhere it runs.
-    assert!(s.wh_per_km < constant.wh_per_km);
+    assert!(s.wh_per_km.unwrap() < constant.wh_per_km.unwrap());
 }
 
 #[test]
@@ -480,10 +480,10 @@ fn route_result_does_not_depend_on_dt() {
     let run = |dt: f64| run_all(&with(&[]), &on_route(cruise(40.0), HILL_PCT), dt).1;
     let (coarse, fine) = (run(0.01), run(0.001));
     assert!(
-        rel(coarse.wh_per_km, fine.wh_per_km) < 0.001,
+        rel(coarse.wh_per_km.unwrap(), fine.wh_per_km.unwrap()) < 0.001,
         "{} vs {} Wh/km",
-        coarse.wh_per_km,
-        fine.wh_per_km
+        coarse.wh_per_km.unwrap(),
+        fine.wh_per_km.unwrap()
     );
     for (a, b) in [
         (coarse.regen_wh, fine.regen_wh),
@@ -515,7 +515,7 @@ fn elevation_profile_gives_the_grades_of_its_rise_over_run() {
     }
     let (o_e, s_e) = run_all(&with(&[]), &on_route(cruise(40.0), &by_elevation), 0.01);
     let (_, s_p) = run_all(&with(&[]), &on_route(cruise(40.0), HILL_PCT), 0.01);
-    assert!(rel(s_e.wh_per_km, s_p.wh_per_km) < 1e-9);
+    assert!(rel(s_e.wh_per_km.unwrap(), s_p.wh_per_km.unwrap()) < 1e-9);
     assert!(o_e.iter().any(|o| o.grade_rad > 0.0));
 }
 

@@ -460,12 +460,12 @@ fn consumption_converges_in_dt() {
     };
     let coarse = run(0.01);
     let fine = run(0.001);
-    let diff = rel(coarse.wh_per_km, fine.wh_per_km);
+    let diff = rel(coarse.wh_per_km.unwrap(), fine.wh_per_km.unwrap());
     assert!(
         diff < 0.005,
         "{} vs {} Wh/km ({:.3} %)",
-        coarse.wh_per_km,
-        fine.wh_per_km,
+        coarse.wh_per_km.unwrap(),
+        fine.wh_per_km.unwrap(),
         100.0 * diff
     );
 }
@@ -513,9 +513,9 @@ fn until_empty_drives_to_the_lower_soc_limit() {
     assert!(s.laps > 5);
     // Driven range and the estimate agree to within the voltage-versus-nominal difference.
     assert!(
-        rel(driven, s.range_km) < 0.1,
+        rel(driven, s.range_km.unwrap()) < 0.1,
         "driven {driven} km vs estimate {} km",
-        s.range_km
+        s.range_km.unwrap()
     );
 }
 

@@ -43,10 +43,38 @@ pub fn resolve_topic<'a>(bag: &'a Bag, wanted: &str) -> anyhow::Result<&'a str> 
     }
 }
 
-/// The samples `(t_ns, speed_mps)` of `topic` in the bag at `dir`, in time order.
-pub fn speed_samples(dir: &Path, topic: &str) -> anyhow::Result<(String, Vec<(u64, f64)>)> {
+/// The speed topic to drive: `wanted`, or with none the bag's `reference_speed` (Float64) if
+/// it has one, else its first `ev_plant/VehicleState` topic — what `simulate --bag` and the
+/// plant's recordings carry.
+pub fn speed_topic(bag: &Bag, wanted: Option<&str>) -> anyhow::Result<String> {
+    if let Some(wanted) = wanted.filter(|w| !w.is_empty()) {
+        return Ok(resolve_topic(bag, wanted)?.to_string());
+    }
+    let (float, state) = (type_of::<Float64>(), type_of::<VehicleState>());
+    let of_type = |type_name: &str, suffix: &str| {
+        bag.topics()
+            .find(|t| bag.topic_type(t) == Some(type_name) && t.ends_with(suffix))
+            .map(str::to_string)
+    };
+    of_type(&float, "/reference_speed")
+        .or_else(|| of_type(&state, ""))
+        .with_context(|| {
+            format!(
+                "{}: no speed topic (a {float} reference_speed or a {state}) among {}",
+                bag.dir.display(),
+                bag.topics().collect::<Vec<_>>().join(", ")
+            )
+        })
+}
+
+/// The samples `(t_ns, speed_mps)` of the speed topic ([`speed_topic`]) in the bag at `dir`,
+/// in time order, with the topic's name.
+pub fn speed_samples(
+    dir: &Path,
+    topic: Option<&str>,
+) -> anyhow::Result<(String, Vec<(u64, f64)>)> {
     let bag = Bag::open(dir)?;
-    let topic = resolve_topic(&bag, topic)?.to_string();
+    let topic = speed_topic(&bag, topic)?;
     let type_name = bag.topic_type(&topic).unwrap_or_default().to_string();
     let (float, state) = (type_of::<Float64>(), type_of::<VehicleState>());
     if type_name != float && type_name != state {
@@ -71,8 +99,9 @@ pub fn speed_samples(dir: &Path, topic: &str) -> anyhow::Result<(String, Vec<(u6
 
 /// The cycle a bag's speed topic describes: time from its first sample, one sample per
 /// distinct time (the last one when a time repeats, as a republished state does). The cycle
-/// is checked as a CSV cycle is (finite, non-negative speed, at least two samples).
-pub fn load_cycle(dir: &Path, topic: &str) -> anyhow::Result<Cycle> {
+/// is checked as a CSV cycle is (finite, non-negative speed, at least two samples). Its name
+/// ends with the topic it was read from.
+pub fn load_cycle(dir: &Path, topic: Option<&str>) -> anyhow::Result<Cycle> {
     let (topic, samples) = speed_samples(dir, topic)?;
     let origin = samples.first().map_or(0, |&(t, _)| t);
     let mut csv = String::from("time_s,speed_mps\n");

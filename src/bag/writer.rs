@@ -96,6 +96,12 @@ impl BagWriter {
     /// Create the bag directory `dir`; refuses a directory that exists and is not empty (as
     /// `ros2 bag record -o` does), so a bag is never mixed into another.
     pub fn create(dir: &Path, options: WriterOptions) -> anyhow::Result<Self> {
+        if dir.exists() && !dir.is_dir() {
+            bail!(
+                "{}: is a file; a bag is written into a new directory",
+                dir.display()
+            );
+        }
         if dir.exists()
             && std::fs::read_dir(dir)
                 .with_context(|| format!("{}: cannot read", dir.display()))?

@@ -400,7 +400,7 @@ struct Summary {
     publish_errors: u64,
     rss_mib: f64,
     peak_rss_mib: f64,
-    wh_per_km_car_0: f64,
+    wh_per_km_car_0: Option<f64>,
 }
 
 async fn run(args: Args) -> anyhow::Result<Summary> {
@@ -641,7 +641,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         publish_errors: cars.iter().map(|c| c.publish_errors).sum(),
         rss_mib,
         peak_rss_mib,
-        wh_per_km_car_0: cars[0].state.wh_per_km(),
+        wh_per_km_car_0: cars[0].state.consumption_wh_per_km(),
     })
 }
 

@@ -1,16 +1,15 @@
 //! `ev_plant simulate --compare-battery`: the same cycle and the same load pulse with the generic
 //! and the equivalent-circuit battery; a table, and optionally a figure (SVG) of pack voltage and
-//! current over both. The figure code is minimal and self-contained on purpose (the project's
-//! figure module lives on another branch).
+//! current over both, drawn as the run's figures are (`ev_plant::plot`).
 
 use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
-use plotters::prelude::*;
 
 use ev_plant::cycle::Cycle;
 use ev_plant::model::{self, BatteryModel, Params, State};
 use ev_plant::output::write_file;
+use ev_plant::plot::{self, run_figures, Figure, Line};
 use ev_plant::sim::{self, RunOptions, Summary};
 
 /// The load pulse: rest, then the motor's 30 kW peak at the pack, then rest again.
@@ -135,9 +134,9 @@ pub fn run(
     );
     for (model, (_, s)) in models.iter().zip(&cycles) {
         println!(
-            "{:<8} {:>10.2} {:>10.1} {:>12.3} {:>12.1} {:>14.2} {:>10.4}",
+            "{:<8} {:>10} {:>10.1} {:>12.3} {:>12.1} {:>14.2} {:>10.4}",
             name(*model),
-            s.wh_per_km,
+            s.wh_per_km.map_or("n/a".into(), |v| format!("{v:.2}")),
             s.energy_wh,
             s.min_pack_voltage_v,
             s.peak_pack_current_a,
@@ -161,118 +160,73 @@ fn name(model: BatteryModel) -> &'static str {
     }
 }
 
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // Text metrics come from the embedded font, so the figure is the same on every machine.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
-
 /// Which column of a trace a panel draws.
 type Series = fn(&Trace) -> &[f64];
 
-/// Size of the figure [px].
-const FIGURE_SIZE_PX: (u32, u32) = (1400, 800);
+/// Size of the figure: four panels, each as large as one of the run's figures [px].
+const FIGURE_SIZE_PX: (u32, u32) = (2 * FIGURE_PANEL_PX.0, 2 * FIGURE_PANEL_PX.1);
+const FIGURE_PANEL_PX: (u32, u32) = ev_plant::plot::FIGURE_SIZE_PX;
 
 /// Write the figure: PNG if the path ends in `.png`, SVG otherwise.
 fn write_figure(path: &Path, pulses: &[&Trace], cycles: &[&Trace], cycle_name: &str) -> Result<()> {
-    register_font();
+    let pulse_title = format!("{:.0} kW load pulse", PULSE_POWER_W / 1000.0);
+    let cycle_title = format!("cycle {cycle_name}");
+    let voltage: Series = |t| &t.voltage_v;
+    let current: Series = |t| &t.current_a;
+    // Pulse (left) and cycle (right); voltage above current.
+    let figures = [
+        panel(&pulse_title, pulses, voltage, "pack voltage [V]"),
+        panel(&cycle_title, cycles, voltage, "pack voltage [V]"),
+        panel(&pulse_title, pulses, current, "pack current [A] (+ discharging)"),
+        panel(&cycle_title, cycles, current, "pack current [A] (+ discharging)"),
+    ];
+    let grid = plot::Grid {
+        figures: &figures,
+        columns: 2,
+    };
+    plot::register_fonts();
     let png = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if png {
         // Drawn beside the target and renamed, so a failed run leaves no half image.
         let partial = path.with_extension("partial.png");
-        let root = BitMapBackend::new(&partial, FIGURE_SIZE_PX).into_drawing_area();
-        draw(&root, pulses, cycles, cycle_name)?;
-        root.present().map_err(|e| anyhow!("plot: {e}"))?;
-        drop(root);
-        std::fs::rename(&partial, path).with_context(|| format!("{}: cannot write", path.display()))
-    } else {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, FIGURE_SIZE_PX).into_drawing_area();
-            draw(&root, pulses, cycles, cycle_name)?;
-            root.present().map_err(|e| anyhow!("plot: {e}"))?;
+        let drawn = plot::write_png(&grid, &partial, FIGURE_SIZE_PX)
+            .map_err(|e| anyhow!("plot: {}", e.0))
+            .and_then(|()| {
+                std::fs::rename(&partial, path)
+                    .with_context(|| format!("{}: cannot write", path.display()))
+            });
+        if drawn.is_err() {
+            let _ = std::fs::remove_file(&partial);
         }
+        drawn
+    } else {
+        let svg = plot::svg_string(&grid, FIGURE_SIZE_PX).map_err(|e| anyhow!("plot: {}", e.0))?;
         write_file(path, svg.as_bytes())
             .with_context(|| format!("{}: cannot write", path.display()))
     }
 }
 
-/// 2 × 2 panels: voltage and current over the pulse (left) and over the cycle (right).
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, plotters::coord::Shift>,
-    pulses: &[&Trace],
-    cycles: &[&Trace],
-    cycle_name: &str,
-) -> Result<()> {
-    root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-    let panels = root.split_evenly((2, 2));
-    let pulse_title = format!("{:.0} kW load pulse", PULSE_POWER_W / 1000.0);
-    let cycle_title = format!("cycle {cycle_name}");
-    let specs: [(&str, &[&Trace], Series, &str); 4] = [
-        (&pulse_title, pulses, |t| &t.voltage_v, "pack voltage [V]"),
-        (&cycle_title, cycles, |t| &t.voltage_v, "pack voltage [V]"),
-        (&pulse_title, pulses, |t| &t.current_a, "pack current [A]"),
-        (&cycle_title, cycles, |t| &t.current_a, "pack current [A]"),
-    ];
-    for (area, (title, traces, series, y_label)) in panels.iter().zip(specs) {
-        panel(area, title, traces, series, y_label).map_err(|e| anyhow!("plot: {e}"))?;
-    }
-    Ok(())
-}
-
-fn panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    traces: &[&Trace],
-    series: Series,
-    y_label: &str,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let t_max = traces
-        .iter()
-        .flat_map(|t| t.t_s.last())
-        .copied()
-        .fold(1.0, f64::max);
-    let values = || traces.iter().flat_map(|t| series(t).iter().copied());
-    let (lo, hi) = (
-        values().fold(f64::INFINITY, f64::min),
-        values().fold(f64::NEG_INFINITY, f64::max),
+/// One panel: a series of both models against time.
+fn panel<'a>(title: &str, traces: &[&'a Trace], series: Series, y_label: &str) -> Figure<'a> {
+    let mut figure = Figure::new(title, "time [s]", y_label);
+    figure.x_range = (
+        0.0,
+        traces
+            .iter()
+            .flat_map(|t| t.t_s.last())
+            .copied()
+            .fold(1.0, f64::max),
     );
-    let pad = ((hi - lo) * 0.05).max(0.1);
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(36)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc(y_label)
-        .label_style(("sans-serif", 13))
-        .draw()?;
-    let colours = [BLUE, RED];
-    for ((trace, colour), label) in traces.iter().zip(colours).zip(["generic", "ecm"]) {
-        chart
-            .draw_series(LineSeries::new(
-                trace.t_s.iter().copied().zip(series(trace).iter().copied()),
-                colour.stroke_width(2),
-            ))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2)));
+    for (trace, (label, colour)) in traces
+        .iter()
+        .copied()
+        .zip([("generic", run_figures::BLUE), ("ecm", run_figures::RED)])
+    {
+        figure
+            .lines
+            .push(Line::borrowed(label, colour, &trace.t_s, series(trace)).width(2));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
-    Ok(())
+    figure
 }

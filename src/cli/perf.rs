@@ -150,13 +150,13 @@ pub fn run(args: &PerfArgs) -> Result<()> {
         rows.push((
             format!("cruise at {} km/h", args.cruise_kmh),
             format!(
-                "road load {:.0} N; motor {:.0} rpm, {:.1} N·m, {:.0} W; battery {:.0} W ({:.1} Wh/km){}",
+                "road load {:.0} N; motor {:.0} rpm, {:.1} N·m, {:.0} W; battery {:.0} W ({}){}",
                 c.road_load_n,
                 c.motor_speed_rpm,
                 c.motor_torque_nm,
                 c.motor_shaft_power_w,
                 c.battery_power_w,
-                c.wh_per_km,
+                ev_plant::report::wh_per_km_text(c.wh_per_km),
                 if c.sustainable { "" } else { "; NOT sustainable: above the full-accelerator force" }
             ),
         ));
@@ -170,13 +170,18 @@ pub fn run(args: &PerfArgs) -> Result<()> {
         let s = sim::run(&params, c, &options, |_| {})?;
         let driven = match s.driven_range_km {
             Some(km) => format!("{km:.1} km"),
-            None => format!("not empty after {} laps ({:.1} km)", s.laps, s.distance_km),
+            None => format!(
+                "not empty after {} laps, the cap ({:.1} km)",
+                s.laps, s.distance_km
+            ),
         };
         rows.push((
             format!("driven range ({})", c.name),
             format!(
-                "{driven} in {} laps, {:.1} Wh/km; estimate from usable energy {:.1} km",
-                s.laps, s.wh_per_km, s.range_km
+                "{driven} in {} laps, {}; estimate from usable energy {}",
+                s.laps,
+                ev_plant::report::wh_per_km_text(s.wh_per_km),
+                ev_plant::report::km_text(s.range_km)
             ),
         ));
     }

@@ -19,6 +19,13 @@ pub struct ReportArgs {
 
 pub fn run(args: ReportArgs) -> Result<()> {
     let mut simulate = args.simulate;
+    if let Some(report) = &simulate.report {
+        anyhow::bail!(
+            "--out {} and --report {}: `report` writes one report, into --out",
+            args.out.display(),
+            report.display()
+        );
+    }
     simulate.report = Some(args.out);
     simulate::run(&simulate)
 }

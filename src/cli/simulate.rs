@@ -57,9 +57,10 @@ pub struct SimulateArgs {
     /// Drive the speed recorded in this bag instead of a cycle (see --topic).
     #[arg(long, value_name = "DIR", conflicts_with = "cycle")]
     pub reference_bag: Option<PathBuf>,
-    /// Speed topic of --reference-bag: std_msgs/Float64 [m/s] or ev_plant/VehicleState.
-    #[arg(long, default_value = "reference_speed", requires = "reference_bag")]
-    pub topic: String,
+    /// Speed topic of --reference-bag: std_msgs/Float64 [m/s] or ev_plant/VehicleState;
+    /// default: its reference_speed, else its vehicle/state.
+    #[arg(long, requires = "reference_bag")]
+    pub topic: Option<String>,
     #[command(flatten)]
     pub bag: Box<BagOutputArgs>,
     /// Options beyond the paper (issue 9), boxed to keep the command enum small.
@@ -68,7 +69,20 @@ pub struct SimulateArgs {
     /// Print nothing but errors (no progress bars either).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even when the run is larger than the work bound (see README "The main job").
+    #[arg(long)]
+    pub force: bool,
 }
+
+/// Steps a run may take without `--force`: about 20 s of stepping on a 2-core machine.
+pub const MAX_STEPS: usize = 200_000_000;
+
+/// Steps a run may take without `--force` when every step is kept (`--csv`, `--plots`,
+/// `--report`, `--bag`): about 2 GB of CSV, or of figure trace in memory.
+pub const MAX_KEPT_STEPS: usize = 10_000_000;
+
+/// Bytes of a typical `--csv` row, for the size a refused run would have written.
+const CSV_ROW_BYTES: usize = 220;
 
 /// Writing the run as a rosbag2 bag.
 #[derive(Args)]
@@ -83,9 +97,10 @@ pub struct BagOutputArgs {
     /// Namespace of the topics in the bag (as `-r __ns:=` gives the plant).
     #[arg(long, default_value = "/", requires = "dir")]
     pub namespace: String,
-    /// zstd level of the bag's chunks (negative: zstd's fast modes; 1–19: smaller, slower).
+    /// zstd level of the bag's chunks, -7 to 22 (negative: zstd's fast modes; 1–22: smaller,
+    /// slower).
     #[arg(long = "bag-zstd-level", default_value_t = ev_plant::bag::writer::DEFAULT_ZSTD_LEVEL,
-          allow_negative_numbers = true, requires = "dir")]
+          value_parser = clap::value_parser!(i32).range(-7..=22), requires = "dir")]
     pub zstd_level: i32,
     /// Start a new file of the bag every N seconds of simulated time; metadata.yaml then lists
     /// each finished file, so a crash loses at most the current one.
@@ -161,7 +176,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         &args.vehicle.overrides,
     )?;
     let mut cycle = match &args.reference_bag {
-        Some(dir) => ev_plant::bag::reference::load_cycle(dir, &args.topic)?,
+        Some(dir) => ev_plant::bag::reference::load_cycle(dir, args.topic.as_deref())?,
         None => Cycle::load(&args.cycle)?,
     };
     if let Some(until_s) = args.until {
@@ -176,10 +191,46 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         until_empty: args.until_empty,
         ..RunOptions::default()
     };
+    check_outputs(args)?;
+    let steps = progress::expected_steps(&cycle, &options);
+    let keeps_steps = args.csv.is_some()
+        || args.plots.is_some()
+        || args.report.is_some()
+        || args.bag.dir.is_some();
+    let bound = if keeps_steps { MAX_KEPT_STEPS } else { MAX_STEPS };
+    if steps > bound && !args.force {
+        let size = if args.csv.is_some() {
+            format!(", about {:.1} GB of --csv", (steps * CSV_ROW_BYTES) as f64 * 1e-9)
+        } else {
+            String::new()
+        };
+        anyhow::bail!(
+            "this run is {steps} steps ({} s of {} at --dt {} s{size}), more than the {bound} a run \
+             takes without --force: give a larger --dt, or --force to run it",
+            cycle.duration_s() * f64::from(if args.until_empty { 1 } else { args.laps }),
+            cycle.name,
+            args.dt,
+        );
+    }
     if args.beyond.compare_battery {
         return super::compare_battery::run(&params, &cycle, &options, args.beyond.plot.as_deref());
     }
 
+    // Without a bag (which a signal finishes instead) a signal ends the run at once, and the
+    // outputs being written go with it: README "The main job", no output left behind.
+    let writes_files = args.csv.is_some()
+        || args.json.is_some()
+        || args.plots.is_some()
+        || args.report.is_some();
+    let _exit_on_signal = if writes_files && args.bag.dir.is_none() {
+        Some(StopSignals::watch(|name| {
+            ev_plant::output::remove_partial_files();
+            eprintln!("error: stopped by {name}; outputs not yet complete are removed");
+            std::process::exit(if name == "SIGTERM" { 143 } else { 130 });
+        })?)
+    } else {
+        None
+    };
     let mut csv = match &args.csv {
         Some(path) => {
             let mut file = AtomicFile::create(path)
@@ -273,6 +324,56 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// Refuse what would be ignored or overwritten: outputs `--compare-battery` does not write,
+/// and one path named for two outputs.
+fn check_outputs(args: &SimulateArgs) -> Result<()> {
+    let outputs: Vec<(&str, &std::path::Path)> = [
+        ("--csv", args.csv.as_deref()),
+        ("--json", args.json.as_deref()),
+        ("--plots", args.plots.as_deref()),
+        ("--report", args.report.as_deref()),
+        ("--bag", args.bag.dir.as_deref()),
+        ("--plot", args.beyond.plot.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path)| Some((flag, path?)))
+    .collect();
+    if args.beyond.compare_battery {
+        let ignored: Vec<&str> = outputs
+            .iter()
+            .map(|(flag, _)| *flag)
+            .filter(|flag| *flag != "--plot")
+            .collect();
+        if !ignored.is_empty() {
+            anyhow::bail!(
+                "--compare-battery prints its tables and writes only --plot FILE; it cannot write {}",
+                ignored.join(", ")
+            );
+        }
+    }
+    for (i, (flag, path)) in outputs.iter().enumerate() {
+        let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        for (other_flag, other) in &outputs[..i] {
+            // The figures and the report page may share a directory: their files differ.
+            let shared_dir = matches!((*other_flag, *flag), ("--plots", "--report"));
+            let other_absolute = std::path::absolute(other).unwrap_or_else(|_| other.to_path_buf());
+            if absolute == other_absolute && !shared_dir {
+                anyhow::bail!(
+                    "{other_flag} and {flag} both name {}: give each output its own path",
+                    path.display()
+                );
+            }
+        }
+        if matches!(*flag, "--csv" | "--json" | "--plot") && path.is_dir() {
+            anyhow::bail!("{flag} {}: is a directory, not a file", path.display());
+        }
+        if matches!(*flag, "--plots" | "--report" | "--bag") && path.exists() && !path.is_dir() {
+            anyhow::bail!("{flag} {}: is a file, not a directory", path.display());
+        }
+    }
+    Ok(())
+}
+
 /// The cycle up to `until_s` after its start (a phase of a longer cycle).
 fn truncate(mut cycle: Cycle, until_s: f64) -> Result<Cycle> {
     let end_s = cycle.start_s() + until_s;
@@ -356,7 +457,7 @@ impl OfflineBag {
                 .0,
             ..StepContext::default()
         };
-        let stop = StopSignals::watch()?;
+        let stop = StopSignals::watch(|_| {})?;
         topics.write_step(&mut writer, params, &state, &rest, &ctx)?;
         Ok(Self {
             writer,
@@ -391,8 +492,9 @@ impl OfflineBag {
 struct StopSignals(Arc<OnceLock<&'static str>>);
 
 impl StopSignals {
-    /// Returns once the handlers are in place: a signal from then on stops the bag cleanly.
-    fn watch() -> Result<Self> {
+    /// Returns once the handlers are in place: a signal from then on is seen, and
+    /// `on_signal` is called with its name (on the signal thread).
+    fn watch(on_signal: impl FnOnce(&'static str) + Send + 'static) -> Result<Self> {
         let seen = Arc::new(OnceLock::new());
         let flag = Arc::clone(&seen);
         let (ready, installed) = std::sync::mpsc::channel();
@@ -416,6 +518,7 @@ impl StopSignals {
                         std::task::Poll::Pending => first.await,
                     };
                     let _ = flag.set(name);
+                    on_signal(name);
                     // Later signals are caught too (and ignored): the bag is being finished.
                     loop {
                         shutdown_signal().await;

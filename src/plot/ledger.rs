@@ -117,9 +117,9 @@ impl Drawable for LedgerChart<'_> {
         let total = self.ledger.battery.abs().max(1e-9);
         let labels = rows.iter().enumerate().map(|(i, r)| {
             let text = if r.kind == EntryKind::Total {
-                format!("{:.1} Wh", r.wh)
+                format!("{} Wh", rounded(r.wh, 1))
             } else {
-                format!("{:.1} Wh ({:.1} %)", r.wh, 100.0 * r.wh / total)
+                format!("{} Wh ({} %)", rounded(r.wh, 1), rounded(100.0 * r.wh / total, 1))
             };
             Text::new(
                 text,
@@ -135,5 +135,16 @@ impl Drawable for LedgerChart<'_> {
         });
         chart.draw_series(labels).map_err(err)?;
         Ok(())
+    }
+}
+
+/// `value` with `decimals` decimals, without the sign of a value that rounds to zero: a
+/// kinetic energy of −0.00004 Wh reads "0.0", not "−0.0".
+pub fn rounded(value: f64, decimals: usize) -> String {
+    let text = format!("{value:.decimals$}");
+    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
+        text[1..].to_string()
+    } else {
+        text
     }
 }

@@ -91,6 +91,18 @@ impl Frame {
             spans,
         })
     }
+
+    /// The spans of an empty battery, labelled with when it emptied: the battery, not the
+    /// motor, limits the vehicle then.
+    fn empty_band(&self, trace: &RunTrace) -> Option<Band> {
+        let mut band = self.band(trace, limit::BATTERY_EMPTY, "", PURPLE)?;
+        band.label = format!(
+            "battery empty from t = {:.0} s: no traction ({:.0} s)",
+            band.spans[0].0,
+            trace.limit_time_s(limit::BATTERY_EMPTY)
+        );
+        Some(band)
+    }
 }
 
 fn scaled(values: &[f64], factor: f64) -> Vec<f64> {
@@ -111,10 +123,11 @@ fn speed<'a>(trace: &'a RunTrace, frame: &Frame) -> Figure<'a> {
     ];
     f.bands.extend(frame.band(
         trace,
-        limit::MOTOR_ENVELOPE | limit::BATTERY_POWER | limit::BATTERY_EMPTY,
+        limit::MOTOR_ENVELOPE | limit::BATTERY_POWER,
         "traction limited",
         ORANGE,
     ));
+    f.bands.extend(frame.empty_band(trace));
     let (lo, hi) = f.resolved_y_range();
     f.y_range = Some((lo.min(0.0), hi));
     f
@@ -173,6 +186,7 @@ fn torque<'a>(trace: &'a RunTrace, params: &Params, frame: &Frame) -> Figure<'a>
         .extend(frame.band(trace, limit::MOTOR_ENVELOPE, "motor envelope bound", RED));
     f.bands
         .extend(frame.band(trace, limit::REGEN_POWER, "regen cap bound", GREEN));
+    f.bands.extend(frame.empty_band(trace));
     let t_max = params.motor.max_torque_nm;
     f.y_range = Some((-t_max * 1.1, t_max * 1.1));
     f

@@ -18,7 +18,7 @@ use crate::plot::{self, PlotError, FIGURE_SIZE_PX};
 use crate::sim::Summary;
 use crate::trace::RunTrace;
 
-pub use summary::summary_rows;
+pub use summary::{km_text, summary_rows, wh_per_km_text};
 
 /// Parts a report is built from, for a progress bar: the ledger chart, six figures, the page.
 pub const PARTS: u64 = 8;
@@ -54,10 +54,11 @@ table.params td:last-child { overflow-wrap: anywhere; max-width: 820px; }
 pub enum ReportError {
     #[error(transparent)]
     Plot(#[from] PlotError),
-    #[error("{path}: {source}")]
+    /// The I/O error is the message, not a source: shown once, not twice in a chain.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -172,10 +173,10 @@ net battery energy (black) to within the ledger closure error {:.1e}; regen reco
         };
         let _ = writeln!(
             page,
-            "<tr class=\"{class}\"><td>{}</td><td class=\"num\">{:.1}</td><td class=\"num\">{:.1}</td></tr>",
+            "<tr class=\"{class}\"><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
             escape(entry.name),
-            entry.wh,
-            100.0 * entry.wh / total_wh
+            ledger::rounded(entry.wh, 1),
+            ledger::rounded(100.0 * entry.wh / total_wh, 1)
         );
     }
     page.push_str("</table>\n");
@@ -185,10 +186,10 @@ net battery energy (black) to within the ledger closure error {:.1e}; regen reco
     for (figure, (stem, caption)) in figures.iter().zip(RUN_FIGURES) {
         let _ = writeln!(
             page,
-            "<figure id=\"{stem}\">{}<figcaption>{}. Shaded: time spans in which the named limit \
-bound the run; dashed verticals: cycle phases.</figcaption></figure>",
+            "<figure id=\"{stem}\">{}<figcaption>{}.{}</figcaption></figure>",
             inline_svg(&plot::svg_string(figure, FIGURE_SIZE_PX)?, FIGURE_SIZE_PX),
-            escape(caption)
+            escape(caption),
+            figure_key(figure)
         );
         progress(stem);
     }
@@ -221,11 +222,26 @@ pub fn write(
 ) -> Result<PathBuf, ReportError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
-        move |source| ReportError::Io { path, source }
+        move |error| ReportError::Io { path, error }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let page = html(params, summary, trace, context, progress)?;
     let path = dir.join(PAGE);
     crate::output::write_file(&path, page.as_bytes()).map_err(io(&path))?;
     Ok(path)
+}
+
+/// What a figure's shading and dashed lines mean, for those it has.
+fn figure_key(figure: &plot::Figure) -> String {
+    let mut key = String::new();
+    if !figure.bands.is_empty() {
+        key.push_str(" Shaded: time spans in which the named limit bound the run.");
+    }
+    if !figure.phases.is_empty() {
+        key.push_str(" Dashed verticals: cycle phases.");
+    }
+    if !figure.laps_at_s.is_empty() {
+        key.push_str(" Grey verticals: laps.");
+    }
+    key
 }

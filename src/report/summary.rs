@@ -3,6 +3,26 @@
 use crate::model::Params;
 use crate::sim::Summary;
 
+/// A consumption as the summaries print it, "n/a" where it is not defined (no distance).
+pub fn wh_per_km_text(wh_per_km: Option<f64>) -> String {
+    wh_per_km.map_or("n/a (no distance driven)".into(), |v| format!("{v:.1} Wh/km"))
+}
+
+/// The laps of a run: whole ones, or a fraction when the battery emptied in one.
+fn laps_text(s: &Summary) -> String {
+    let fraction = (s.laps_driven - s.laps_driven.round()).abs() > 0.005;
+    if s.battery_empty_at_s.is_some() && fraction {
+        format!("{:.2} laps, the battery emptied in lap {}", s.laps_driven, s.laps)
+    } else {
+        format!("{} lap{}", s.laps, if s.laps == 1 { "" } else { "s" })
+    }
+}
+
+/// A distance in km, "n/a" where it is not defined (a range without a consumption).
+pub fn km_text(km: Option<f64>) -> String {
+    km.map_or("n/a".into(), |v| format!("{v:.1} km"))
+}
+
 /// `(label, value with unit)` rows of a run's summary; `extra` rows (the performance tests)
 /// go before the wall-time row, which stays last.
 pub fn summary_rows(
@@ -12,13 +32,13 @@ pub fn summary_rows(
 ) -> Vec<(&'static str, String)> {
     let off = &s.off_cycle;
     let mut rows: Vec<(&'static str, String)> = vec![
-        ("cycle", format!("{} ({} lap{}, dt = {} s)", s.cycle, s.laps, if s.laps == 1 { "" } else { "s" }, s.dt_s)),
+        ("cycle", format!("{} ({}, dt = {} s)", s.cycle, laps_text(s), s.dt_s)),
         ("distance", format!("{:.3} km", s.distance_km)),
         ("energy from battery", format!("{:.1} Wh", s.energy_wh)),
-        ("consumption", format!("{:.1} Wh/km", s.wh_per_km)),
+        ("consumption", wh_per_km_text(s.wh_per_km)),
         (
             "range estimate",
-            format!("{:.1} km ({:.0} Wh usable / Wh/km)", s.range_km, params.battery.usable_energy_wh()),
+            format!("{} ({:.0} Wh usable / Wh/km)", km_text(s.range_km), params.battery.usable_energy_wh()),
         ),
         ("SOC", format!("{:.4} -> {:.4}", s.soc_start, s.soc_end)),
         ("worst speed error", format!("{:.2} km/h at t = {:.1} s", s.max_abs_speed_error_kmh, s.max_abs_speed_error_time_s)),
@@ -41,8 +61,25 @@ pub fn summary_rows(
     let wall_row = rows.pop();
     rows.extend(extra);
     rows.extend(wall_row);
-    if let Some(range) = s.driven_range_km {
-        rows.insert(5, ("driven range (until empty)", format!("{range:.1} km")));
+    if let (Some(range_km), Some(empty_s)) = (s.driven_range_km, s.battery_empty_at_s) {
+        rows.insert(5, ("driven range (to empty)", format!("{range_km:.1} km")));
+        rows.insert(
+            6,
+            (
+                "battery empty",
+                format!(
+                    "at t = {empty_s:.1} s, {range_km:.3} km: soc_min {:.2} reached, no traction for the last {:.1} s",
+                    params.battery.soc_min,
+                    (s.sim_time_s - empty_s).max(0.0)
+                ),
+            ),
+        );
+    }
+    if let Some(cap) = s.until_empty_lap_cap {
+        rows.insert(
+            5,
+            ("driven range (to empty)", format!("not reached: the battery is not empty after {cap} laps, the --until-empty cap")),
+        );
     }
     rows
 }

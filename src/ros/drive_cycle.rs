@@ -35,7 +35,8 @@ pub fn parameters() -> Vec<NodeParam> {
         NodeParam::new("rate_hz", Double(100.0)).check(checks::positive),
         NodeParam::new("loop", Boolean(false)),
         NodeParam::new("bag", Str(String::new())),
-        NodeParam::new("bag_topic", Str("reference_speed".into())),
+        // Empty: the bag's reference_speed, else its vehicle/state (bag::reference::speed_topic).
+        NodeParam::new("bag_topic", Str(String::new())),
     ]
 }
 
@@ -45,7 +46,11 @@ fn load_cycle(params: &super::params::ParamHandle) -> anyhow::Result<Cycle> {
     if bag.is_empty() {
         Ok(Cycle::load(&params.string("cycle"))?)
     } else {
-        crate::bag::reference::load_cycle(std::path::Path::new(&bag), &params.string("bag_topic"))
+        // The cycle's name says which topic it is (logged at start).
+        crate::bag::reference::load_cycle(
+            std::path::Path::new(&bag),
+            Some(&params.string("bag_topic")),
+        )
     }
 }
 

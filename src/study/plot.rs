@@ -23,6 +23,9 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 const HEIGHT_PX: u32 = 560;
+/// Height of one legend entry, and about the height of the plotting area [px].
+const LEGEND_ROW_PX: f64 = 24.0;
+const PLOT_HEIGHT_PX: f64 = 450.0;
 
 fn register_embedded_font() {
     static ONCE: Once = Once::new();
@@ -131,6 +134,16 @@ fn draw(
         .chain(bounds.iter().map(|b| b.1));
     let (x_lo, x_hi) = padded_range(xs);
     let (y_lo, y_hi) = padded_range(ys);
+    // Room above the data for the legend (top left), so that it covers no line.
+    let entries = series.iter().filter(|(l, _)| !l.is_empty()).count()
+        + bounds.len()
+        + usize::from(output.best.is_some());
+    let legend_share = ((entries as f64 * LEGEND_ROW_PX + 16.0) / PLOT_HEIGHT_PX).min(0.6);
+    let y_hi = if entries > 0 {
+        y_lo + (y_hi - y_lo) / (1.0 - legend_share)
+    } else {
+        y_hi
+    };
 
     let root = BitMapBackend::new(path, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -190,6 +203,7 @@ fn draw(
     if series.iter().any(|(l, _)| !l.is_empty()) || !bounds.is_empty() || output.best.is_some() {
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))

@@ -226,7 +226,9 @@ fn build_tree(
         apply_override(&mut tree, &key, value)
             .map_err(|reason| error("--set", Some(key.clone()), reason))?;
         set_keys.push(key);
-        source = format!("{source} with --set");
+    }
+    if !overrides.is_empty() {
+        source = format!("{source} with --set {}", overrides.join(" --set "));
     }
     Ok(LayeredTree {
         tree,
@@ -320,15 +322,20 @@ fn number_at(tree: &Value, key: &str) -> Result<f64, String> {
 fn whole_number(value: &Value) -> Result<u64, String> {
     match value.as_f64() {
         Some(x) if x >= 1.0 && x.fract() == 0.0 && x <= f64::from(u32::MAX) => Ok(x as u64),
-        _ => Err(format!("must be a whole number >= 1, got {value:?}")),
+        _ => Err(format!("must be a whole number >= 1, got {}", value_text(value))),
     }
 }
 
 fn positive_number(value: &Value) -> Result<f64, String> {
     match value.as_f64() {
         Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("must be a number > 0, got {value:?}")),
+        _ => Err(format!("must be a number > 0, got {}", value_text(value))),
     }
+}
+
+/// A parameter value as the user wrote it (`2.5`, `refrence`), not as the parser holds it.
+fn value_text(value: &Value) -> String {
+    serde_yaml::to_string(value).map_or_else(|_| "?".into(), |text| text.trim_end().to_string())
 }
 
 /// Set a key as `--set` does: a derived key (see [`DERIVED_KEYS`]) sets the keys it stands

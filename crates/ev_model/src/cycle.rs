@@ -129,9 +129,12 @@ const BUILT_IN: &[BuiltIn] = &[
 ];
 
 /// The lines of a CSV that hold data or the header, 1-based, trimmed: `#` comments and blank
-/// lines skipped (cycles and routes share the format).
+/// lines skipped (cycles and routes share the format). A leading byte-order mark (a
+/// spreadsheet's "CSV UTF-8") is not part of the header.
 pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines()
+    text.strip_prefix('\u{feff}')
+        .unwrap_or(text)
+        .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
@@ -147,6 +150,25 @@ pub fn split_header(
     let columns = header.split(',').map(str::trim).collect();
     Ok((header_line, header, columns, lines))
 }
+
+/// Refuse a header column that is not one of `known`: a misspelt optional column
+/// (`grade_pc`) would otherwise be ignored without a word.
+pub fn refuse_unknown_columns(columns: &[&str], known: &[&str], header: &str) -> Result<(), String> {
+    match columns.iter().find(|c| !known.contains(c)) {
+        None => Ok(()),
+        Some(unknown) => Err(format!(
+            "unknown column `{unknown}` in `{header}` (the columns are {})",
+            known
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// The columns a cycle file may have.
+pub const CYCLE_COLUMNS: [&str; 4] = ["time_s", "speed_mps", "speed_kmh", "grade_pct"];
 
 /// A data line's fields, which must be as many as the header's columns.
 pub fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String> {
@@ -232,6 +254,11 @@ impl Cycle {
         };
         let (header_line, header, columns, lines) = split_header(text).map_err(|e| err(None, e))?;
         let find = |name: &str| columns.iter().position(|c| *c == name);
+        let known_columns = if find("time_s").is_some() {
+            refuse_unknown_columns(&columns, &CYCLE_COLUMNS, header)
+        } else {
+            Ok(())
+        };
         let time_col = find("time_s").ok_or_else(|| {
             let hint = if find("distance_m").is_some() {
                 " (a grade profile by distance is a route: give it with --route)"
@@ -259,6 +286,7 @@ impl Cycle {
                 ));
             }
         };
+        known_columns.map_err(|e| err(Some(header_line), e))?;
         let grade_col = find("grade_pct");
 
         let mut time_s = Vec::new();

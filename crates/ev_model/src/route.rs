@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::cycle::{fields_of, grade_pct_to_rad, split_header, CycleError};
+use crate::cycle::{fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError};
 
 /// A grade profile along the road.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +54,8 @@ impl Route {
         };
         let (header_line, header, columns, lines) = split_header(text).map_err(|e| err(None, e))?;
         let find = |name: &str| columns.iter().position(|c| *c == name);
+        refuse_unknown_columns(&columns, &["distance_m", "grade_pct", "elevation_m"], header)
+            .map_err(|e| err(Some(header_line), e))?;
         let distance_col = find("distance_m").ok_or_else(|| {
             err(
                 Some(header_line),

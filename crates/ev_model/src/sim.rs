@@ -128,14 +128,25 @@ impl From<&model::EnergyLedger> for LedgerWh {
 pub struct Summary {
     pub cycle: String,
     pub dt_s: f64,
+    /// Laps started.
     pub laps: u32,
+    /// Laps driven: the simulated time over the cycle's duration (2.95 for a run that emptied
+    /// the battery 95 % into its third lap).
+    pub laps_driven: f64,
     pub distance_km: f64,
     pub energy_wh: f64,
-    pub wh_per_km: f64,
-    /// Estimate from the consumption: usable energy / Wh/km (eqs. 20–21).
-    pub range_km: f64,
-    /// Distance actually driven before the battery reached `soc_min` (`--until-empty` only).
+    /// Energy per distance; `null` when no distance was driven ([`State::consumption_wh_per_km`]).
+    pub wh_per_km: Option<f64>,
+    /// Estimate from the consumption: usable energy / Wh/km (eqs. 20–21); `null` when the
+    /// consumption is not defined or not positive.
+    pub range_km: Option<f64>,
+    /// Distance driven when the battery reached `soc_min`, in any run; `null` if it never did.
     pub driven_range_km: Option<f64>,
+    /// Time the battery reached `soc_min` (from then on it gives no traction); `null` if never.
+    pub battery_empty_at_s: Option<f64>,
+    /// `--until-empty` only: the lap cap ([`RunOptions::max_laps`]) that ended a run whose
+    /// battery never emptied; `null` otherwise.
+    pub until_empty_lap_cap: Option<u32>,
     pub soc_start: f64,
     pub soc_end: f64,
     pub max_abs_speed_error_kmh: f64,
@@ -171,6 +182,8 @@ struct Tally {
     peak_current: f64,
     min_voltage: f64,
     sanitized: u64,
+    /// Time and distance of the first step with an empty battery.
+    empty_at: Option<(f64, f64)>,
 }
 
 impl Tally {
@@ -184,6 +197,7 @@ impl Tally {
             peak_current: 0.0,
             min_voltage: f64::INFINITY,
             sanitized: 0,
+            empty_at: None,
         }
     }
 
@@ -193,10 +207,13 @@ impl Tally {
         t_s: f64,
         error_kmh: f64,
         out: &Outputs,
-        moved_m: f64,
+        (distance_m, moved_m): (f64, f64),
         dt_s: f64,
         tolerance_kmh: f64,
     ) {
+        if out.limits.battery_empty && self.empty_at.is_none() {
+            self.empty_at = Some((t_s, distance_m));
+        }
         let abs_err = error_kmh.abs();
         if abs_err > self.max_err_kmh {
             self.max_err_kmh = abs_err;
@@ -299,7 +316,7 @@ pub struct Drive {
     tally: Tally,
     dt_s: f64,
     laps: u32,
-    driven_range_km: Option<f64>,
+    lap_cap: Option<u32>,
     sim_time_s: f64,
 }
 
@@ -338,7 +355,7 @@ pub fn drive(
         "cycle longer than 292 years"
     );
     let mut lap = 0u32;
-    let mut driven_range_km = None;
+    let mut emptied = false;
     let mut sim_time_s = 0.0;
 
     'laps: loop {
@@ -374,7 +391,7 @@ pub fn drive(
                 t_s,
                 error_kmh,
                 &outputs,
-                state.distance_m - distance_before,
+                (state.distance_m, state.distance_m - distance_before),
                 dt,
                 options.tracking_tolerance_kmh,
             );
@@ -388,7 +405,7 @@ pub fn drive(
             });
             sim_time_s = t_s;
             if options.until_empty && outputs.limits.battery_empty {
-                driven_range_km = Some(state.distance_m / 1000.0);
+                emptied = true;
                 lap += 1;
                 break 'laps;
             }
@@ -409,7 +426,7 @@ pub fn drive(
         tally,
         dt_s: dt,
         laps: lap,
-        driven_range_km,
+        lap_cap: (options.until_empty && !emptied).then_some(options.max_laps),
         sim_time_s,
     })
 }
@@ -423,11 +440,14 @@ impl Drive {
             cycle: cycle.name.clone(),
             dt_s: self.dt_s,
             laps: self.laps,
+            laps_driven: self.sim_time_s / cycle.duration_s(),
             distance_km: state.distance_m / 1000.0,
             energy_wh: ledger.battery_wh(),
-            wh_per_km: state.wh_per_km(),
-            range_km: state.range_estimate_km(params),
-            driven_range_km: self.driven_range_km,
+            wh_per_km: state.consumption_wh_per_km(),
+            range_km: state.range_estimate(params),
+            driven_range_km: tally.empty_at.map(|(_, distance_m)| distance_m / 1000.0),
+            battery_empty_at_s: tally.empty_at.map(|(t_s, _)| t_s),
+            until_empty_lap_cap: self.lap_cap,
             // Where `State::new` starts every run.
             soc_start: params.battery.soc_initial,
             soc_end: state.battery.soc,

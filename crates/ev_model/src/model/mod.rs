@@ -100,23 +100,28 @@ impl State {
         }
     }
 
-    /// Consumption so far [Wh/km]; 0 until a metre has been driven.
-    pub fn wh_per_km(&self) -> f64 {
-        if self.distance_m < 1.0 {
-            0.0
-        } else {
-            self.ledger.battery_wh() / (self.distance_m / 1000.0)
-        }
+    /// Consumption so far [Wh/km]; not defined (`None`) until a metre has been driven — the
+    /// one rule for every summary (README "The main job").
+    pub fn consumption_wh_per_km(&self) -> Option<f64> {
+        (self.distance_m >= 1.0).then(|| self.ledger.battery_wh() / (self.distance_m / 1000.0))
     }
 
-    /// Range estimate from the consumption so far (eqs. 20–21) [km]; 0 while unknown.
+    /// Range estimate from the consumption so far (eqs. 20–21) [km]; not defined while the
+    /// consumption is not, or is not positive (no energy drawn per km: no finite range).
+    pub fn range_estimate(&self, params: &Params) -> Option<f64> {
+        self.consumption_wh_per_km()
+            .filter(|&wh_per_km| wh_per_km > 0.0)
+            .map(|wh_per_km| params.battery.usable_energy_wh() / wh_per_km)
+    }
+
+    /// [`State::consumption_wh_per_km`] as a message field carries it: 0 while not defined.
+    pub fn wh_per_km(&self) -> f64 {
+        self.consumption_wh_per_km().unwrap_or(0.0)
+    }
+
+    /// [`State::range_estimate`] as a message field carries it: 0 while not defined.
     pub fn range_estimate_km(&self, params: &Params) -> f64 {
-        let wh_per_km = self.wh_per_km();
-        if wh_per_km > 0.0 {
-            params.battery.usable_energy_wh() / wh_per_km
-        } else {
-            0.0
-        }
+        self.range_estimate(params).unwrap_or(0.0)
     }
 }
 
@@ -430,16 +435,16 @@ fn step_cells<const ECM: bool>(
     let demand_nm = accelerator * motor.max_torque_nm;
     let (available_nm, region) = motor.available_torque_from(rpm0, &mut state.envelope_cursor);
     let mut torque_nm = min_of_number(demand_nm, available_nm);
-    // At (or beyond) the envelope the motor, not the pedal, sets the torque.
-    if demand_nm > 0.0 && demand_nm >= available_nm {
+    if limits.battery_empty {
+        // An empty battery, not the motor, is what limits the vehicle then.
+        torque_nm = 0.0;
+    } else if demand_nm > 0.0 && demand_nm >= available_nm {
+        // At (or beyond) the envelope the motor, not the pedal, sets the torque.
         match region {
             EnvelopeRegion::Torque => limits.motor_torque = true,
             EnvelopeRegion::Power => limits.motor_power = true,
             EnvelopeRegion::OverSpeed => limits.motor_rpm = true,
         }
-    }
-    if limits.battery_empty {
-        torque_nm = 0.0;
     }
 
     // Resisting forces at the start of the step.

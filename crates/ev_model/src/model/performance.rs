@@ -332,7 +332,9 @@ pub struct Cruise {
     pub motor_shaft_power_w: f64,
     /// Pack terminal power: motor + inverter input plus the auxiliaries.
     pub battery_power_w: f64,
-    pub wh_per_km: f64,
+    /// Battery energy per distance; not defined (`None`) at standstill, where no distance is
+    /// driven.
+    pub wh_per_km: Option<f64>,
     /// Full accelerator beats the road load here: the speed can be held.
     pub sustainable: bool,
 }
@@ -365,11 +367,7 @@ pub fn cruise(params: &Params, speed_mps: f64) -> Cruise {
         motor_torque_nm,
         motor_shaft_power_w: shaft_w,
         battery_power_w,
-        wh_per_km: if speed_mps > 0.0 {
-            battery_power_w / (speed_mps * 3.6)
-        } else {
-            0.0
-        },
+        wh_per_km: (speed_mps > 0.0).then(|| battery_power_w / (speed_mps * 3.6)),
         sustainable: full_traction(params, speed_mps).0 >= load_n,
     }
 }
@@ -433,7 +431,9 @@ impl PerformanceSummary {
             starting_torque_required_nm: start.required_nm,
             starting_torque_required_time_s: start.time_s,
             cruise_50_battery_w: cruise_50.battery_power_w,
-            cruise_50_wh_per_km: cruise_50.wh_per_km,
+            cruise_50_wh_per_km: cruise_50
+                .wh_per_km
+                .expect("the summary's cruise speed is not 0"),
         }
     }
 }

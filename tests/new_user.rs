@@ -1,0 +1,368 @@
+//! What a new user trips over on the command line: silent wrong answers, options that are
+//! accepted and ignored, leftovers, panics. Each test fails on the behaviour it replaced.
+
+mod common {
+    pub mod run;
+}
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use common::run::{bin, ev_plant, ok, stderr, stdout};
+use ev_plant::cycle::Cycle;
+use ev_plant::route::Route;
+use ev_plant::sim::{self, RunOptions};
+
+fn json_of(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn fails_with(args: &[&str], message: &str) -> std::process::Output {
+    let o = ev_plant(args);
+    assert!(!o.status.success(), "{args:?} succeeded:\n{}", stdout(&o));
+    assert!(
+        stderr(&o).contains(message),
+        "{args:?}: expected `{message}` in\n{}",
+        stderr(&o)
+    );
+    o
+}
+
+#[test]
+fn an_empty_battery_is_reported_with_its_time_and_distance_and_blamed_for_the_lost_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("s.json");
+    let o = ok(ev_plant(&[
+        "simulate",
+        "--cycle",
+        "us06",
+        "--laps",
+        "6",
+        "--json",
+        json.to_str().unwrap(),
+    ]));
+    let s = json_of(&json);
+    let empty_s = s["battery_empty_at_s"].as_f64().expect("the battery empties");
+    let range_km = s["driven_range_km"].as_f64().expect("a driven range");
+    let sim_s = s["sim_time_s"].as_f64().unwrap();
+    // Six laps of US06 (6 × 600 s, 6 × 12.9 km) need more than the usable 18.4 kWh.
+    assert!(empty_s > 600.0 && empty_s < sim_s - 600.0, "{empty_s}");
+    assert!(range_km > 12.0 && range_km < s["distance_km"].as_f64().unwrap() + 1e-9);
+    // With no traction the vehicle stands while the cycle drives on: that time is the
+    // battery's, not the motor's.
+    let off = &s["off_cycle"];
+    let battery_s = off["battery_s"].as_f64().unwrap();
+    let motor_s = off["motor_torque_s"].as_f64().unwrap();
+    assert!(battery_s > 0.5 * (sim_s - empty_s), "{off}");
+    assert!(motor_s < 100.0, "the motor is blamed for {motor_s} s: {off}");
+    let text = stdout(&o);
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("battery empty"))
+        .unwrap_or_else(|| panic!("no battery-empty row in\n{text}"));
+    assert!(row.contains(&format!("at t = {empty_s:.1} s")), "{row}");
+    assert!(row.contains(&format!("{range_km:.3} km")), "{row}");
+}
+
+#[test]
+fn the_figures_shade_an_empty_battery_as_such_and_not_as_a_motor_limit() {
+    let params = ev_plant::config::load(None, "vehicle_plant", &[]).unwrap();
+    let cycle = Cycle::built_in("us06").unwrap();
+    let options = RunOptions {
+        laps: 6,
+        ..RunOptions::default()
+    };
+    let mut trace = ev_plant::trace::RunTrace::new(&cycle, 0);
+    let s = sim::run(&params, &cycle, &options, |r| trace.push(&params, r)).unwrap();
+    let empty_s = s.battery_empty_at_s.unwrap();
+    let figures = ev_plant::plot::run_figures::run_figures(&trace, &params, "us06");
+    for index in [0, 2] {
+        let bands = &figures[index].bands;
+        let empty = bands
+            .iter()
+            .find(|b| b.label.starts_with("battery empty from t = "))
+            .unwrap_or_else(|| panic!("figure {index}: no empty-battery band"));
+        assert!((empty.spans[0].0 - empty_s).abs() < 1.0, "{:?}", empty.spans);
+        for band in bands.iter().filter(|b| !std::ptr::eq(*b, empty)) {
+            for &(from, to) in &band.spans {
+                assert!(
+                    to <= empty_s + 1.0,
+                    "figure {index}: `{}` shades {from}..{to} s, after the battery emptied at {empty_s} s",
+                    band.label
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn until_empty_says_when_its_lap_cap_ended_the_run_and_no_distance_has_no_consumption() {
+    let dir = tempfile::tempdir().unwrap();
+    let idle = dir.path().join("idle.csv");
+    std::fs::write(&idle, "time_s,speed_kmh\n0,0\n10,0\n").unwrap();
+    let json = dir.path().join("s.json");
+    let o = ok(ev_plant(&[
+        "simulate",
+        "--cycle",
+        idle.to_str().unwrap(),
+        "--until-empty",
+        "--json",
+        json.to_str().unwrap(),
+    ]));
+    let s = json_of(&json);
+    let cap = RunOptions::default().max_laps;
+    assert_eq!(s["until_empty_lap_cap"], serde_json::json!(cap));
+    assert_eq!(s["laps"], serde_json::json!(cap));
+    assert!(s["wh_per_km"].is_null() && s["range_km"].is_null(), "{s}");
+    assert!(s["driven_range_km"].is_null(), "{s}");
+    let text = stdout(&o);
+    assert!(
+        text.contains(&format!("the battery is not empty after {cap} laps, the --until-empty cap")),
+        "{text}"
+    );
+    assert!(text.contains("consumption                    n/a (no distance driven)"), "{text}");
+    assert!(text.contains("range estimate                 n/a"), "{text}");
+    assert!(!text.contains("0.0 Wh/km"), "{text}");
+}
+
+#[test]
+fn a_cruise_at_standstill_has_no_consumption() {
+    let o = ok(ev_plant(&["perf", "cruise", "--cruise-kmh", "0"]));
+    assert!(stdout(&o).contains("(n/a (no distance driven))"), "{}", stdout(&o));
+}
+
+#[test]
+fn a_state_that_has_not_moved_has_no_consumption_and_no_range_in_every_summary() {
+    let params = ev_plant::config::load(None, "vehicle_plant", &[]).unwrap();
+    let state = ev_plant::model::State::new(&params);
+    assert_eq!(state.consumption_wh_per_km(), None);
+    assert_eq!(state.range_estimate(&params), None);
+    // The message fields carry 0 for "not defined", as their .msg says.
+    assert_eq!(state.wh_per_km(), 0.0);
+}
+
+#[test]
+fn unknown_columns_of_a_route_are_refused() {
+    let e = Route::parse_csv("distance_m,grade_pct,grade_pc\n0,0,1\n100,5,1\n", "r.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unknown column `grade_pc`"), "{e}");
+}
+
+#[test]
+fn a_byte_order_mark_before_the_header_is_accepted_in_cycles_routes_and_measured_logs() {
+    let cycle = Cycle::parse_csv("\u{feff}time_s,speed_kmh\n0,0\n10,36\n", "c.csv").unwrap();
+    assert_eq!(cycle.speed_mps[1], 10.0);
+    let route = Route::parse_csv("\u{feff}distance_m,grade_pct\n0,0\n100,5\n", "r.csv").unwrap();
+    assert_eq!(route.distance_m.len(), 2);
+    let measured =
+        ev_plant::measured::Measured::parse_csv("\u{feff}time_s,speed_kmh\n0,0\n1,3.6\n", "m.csv", &[])
+            .unwrap();
+    assert_eq!(
+        measured.get(ev_plant::measured::Signal::VehicleSpeed).unwrap()[1],
+        1.0
+    );
+}
+
+#[test]
+fn outputs_compare_battery_does_not_write_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("run.csv");
+    fails_with(
+        &["simulate", "--compare-battery", "--csv", csv.to_str().unwrap()],
+        "--compare-battery prints its tables and writes only --plot FILE; it cannot write --csv",
+    );
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn report_refuses_a_second_report_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let (r1, r2) = (dir.path().join("r1"), dir.path().join("r2"));
+    fails_with(
+        &["report", "--out", r1.to_str().unwrap(), "--report", r2.to_str().unwrap()],
+        "`report` writes one report, into --out",
+    );
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn one_path_for_two_outputs_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let same = dir.path().join("same.out");
+    let same = same.to_str().unwrap();
+    fails_with(
+        &["simulate", "--csv", same, "--json", same],
+        "--csv and --json both name",
+    );
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn a_csv_or_json_naming_a_directory_is_refused_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    for flag in ["--csv", "--json"] {
+        fails_with(
+            &["simulate", "--cycle", "wltc_class1", flag, sub.to_str().unwrap()],
+            "is a directory, not a file",
+        );
+        assert_eq!(files_in(dir.path()), ["sub"]);
+        assert!(files_in(&sub).is_empty());
+    }
+}
+
+#[test]
+fn a_committed_output_whose_rename_fails_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("taken");
+    std::fs::create_dir(&target).unwrap();
+    std::fs::write(target.join("inside"), "x").unwrap();
+    assert!(ev_plant::output::write_file(&target, b"text").is_err());
+    assert_eq!(files_in(dir.path()), ["taken"]);
+}
+
+#[test]
+fn zstd_levels_outside_minus_7_to_22_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("bag");
+    for level in ["99", "-200", "23", "-8"] {
+        fails_with(
+            &["simulate", "--bag", bag.to_str().unwrap(), "--bag-zstd-level", level],
+            &format!("invalid value '{level}' for '--bag-zstd-level"),
+        );
+    }
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn a_run_beyond_the_work_bound_is_refused_with_its_size_unless_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("big.csv");
+    let o = fails_with(
+        &["simulate", "--dt", "1e-9", "--csv", csv.to_str().unwrap()],
+        "this run is 1800000000000 steps (1800 s of wltc_class3b at --dt 0.000000001 s, about 396000.0 GB of --csv)",
+    );
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn negative_numbers_are_values_that_get_their_range_error() {
+    fails_with(&["simulate", "--dt", "-0.01"], "--dt must be in (0, 0.1] s, got -0.01");
+    fails_with(&["simulate", "--until", "-5"], "--until -5: keeps fewer than two samples");
+    fails_with(&["simulate", "--laps", "-1"], "invalid value '-1' for '--laps <LAPS>'");
+    fails_with(&["perf", "--dt", "-1"], "--dt must be in (0, 0.1] s, got -1");
+}
+
+/// `ev_plant ARGS` with its stdout a pipe whose reading end is already closed.
+fn into_a_closed_pipe(args: &[&str]) -> std::process::Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    bin()
+        .args(args)
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly_as_unix_tools_do() {
+    use std::os::unix::process::ExitStatusExt;
+    for args in [&[][..], &["cycles"], &["perf", "top-speed"]] {
+        let o = into_a_closed_pipe(args);
+        assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{args:?}: {:?}", o.status);
+        assert!(stderr(&o).is_empty(), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_signal_during_a_long_run_removes_the_partial_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("big.csv");
+    let mut child = bin()
+        .args(["simulate", "--until-empty", "--dt", "0.001", "-q", "--csv"])
+        .arg(&csv)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Signalled once the run is writing rows (the partial file exists and grows).
+    let partial = loop {
+        let names = files_in(dir.path());
+        if let Some(name) = names.iter().find(|n| n.starts_with(".big.csv.partial-")) {
+            let path = dir.path().join(name);
+            if std::fs::metadata(&path).map_or(0, |m| m.len()) > 1 << 20 {
+                break path;
+            }
+        }
+        assert!(child.try_wait().unwrap().is_none(), "ended before it was signalled");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stopped by SIGTERM"), "{}", stderr(&o));
+    assert!(!partial.exists());
+    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+}
+
+#[test]
+fn a_reference_bag_without_reference_speed_drives_its_vehicle_state() {
+    let bag = concat!(env!("CARGO_MANIFEST_DIR"), "/bags/safari_wltc3b_low");
+    let o = ok(ev_plant(&["simulate", "--reference-bag", bag]));
+    assert!(
+        stdout(&o).contains("safari_wltc3b_low:vehicle:state"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn messages_name_values_as_the_user_wrote_them_and_say_each_thing_once() {
+    let o = fails_with(
+        &["simulate", "--set", "battery.cells_parallel=2.5"],
+        "must be a whole number >= 1, got 2.5",
+    );
+    assert!(!stderr(&o).contains("Number("), "{}", stderr(&o));
+    let o = ev_plant(&[
+        "simulate",
+        "--set",
+        "vehicle.gear_ratio=8",
+        "--set",
+        "vehicle.mass_kg=-1",
+    ]);
+    assert!(!o.status.success());
+    assert!(!stderr(&o).contains("with --set with --set"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    for flag in ["--report", "--bag", "--plots"] {
+        fails_with(
+            &["simulate", flag, file.to_str().unwrap()],
+            &format!("{flag} {}: is a file, not a directory", file.display()),
+        );
+    }
+    let e = ev_plant::report::ReportError::Io {
+        path: file.clone(),
+        error: std::io::Error::from_raw_os_error(libc::EEXIST),
+    };
+    let text = format!("{:#}", anyhow::Error::from(e));
+    assert_eq!(text.matches("os error 17").count(), 1, "{text}");
+}
