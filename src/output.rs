@@ -11,7 +11,9 @@ use std::sync::Mutex;
 static PARTIAL: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 fn partial_files() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
-    PARTIAL.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    PARTIAL
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 fn forget(files: &mut Vec<PathBuf>, temp: &Path) {

@@ -7,7 +7,6 @@
 //! The wall-time row is the one line not compared: it is one run on one machine, and the README
 //! says so.
 
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -134,7 +133,8 @@ fn every_readme_example_output_is_what_the_program_prints() {
         let mut old = String::new();
         let mut new = String::new();
         for example in &block.examples {
-            let printed = with_readme_wall_time(run(&example.command, dir.path()), &example.expected);
+            let printed =
+                with_readme_wall_time(run(&example.command, dir.path()), &example.expected);
             for text in [&mut old, &mut new] {
                 text.push_str(&format!("$ {}\n", example.command));
             }

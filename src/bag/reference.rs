@@ -69,10 +69,7 @@ pub fn speed_topic(bag: &Bag, wanted: Option<&str>) -> anyhow::Result<String> {
 
 /// The samples `(t_ns, speed_mps)` of the speed topic ([`speed_topic`]) in the bag at `dir`,
 /// in time order, with the topic's name.
-pub fn speed_samples(
-    dir: &Path,
-    topic: Option<&str>,
-) -> anyhow::Result<(String, Vec<(u64, f64)>)> {
+pub fn speed_samples(dir: &Path, topic: Option<&str>) -> anyhow::Result<(String, Vec<(u64, f64)>)> {
     let bag = Bag::open(dir)?;
     let topic = speed_topic(&bag, topic)?;
     let type_name = bag.topic_type(&topic).unwrap_or_default().to_string();

@@ -177,8 +177,18 @@ fn write_figure(path: &Path, pulses: &[&Trace], cycles: &[&Trace], cycle_name: &
     let figures = [
         panel(&pulse_title, pulses, voltage, "pack voltage [V]"),
         panel(&cycle_title, cycles, voltage, "pack voltage [V]"),
-        panel(&pulse_title, pulses, current, "pack current [A] (+ discharging)"),
-        panel(&cycle_title, cycles, current, "pack current [A] (+ discharging)"),
+        panel(
+            &pulse_title,
+            pulses,
+            current,
+            "pack current [A] (+ discharging)",
+        ),
+        panel(
+            &cycle_title,
+            cycles,
+            current,
+            "pack current [A] (+ discharging)",
+        ),
     ];
     let grid = plot::Grid {
         figures: &figures,

@@ -157,7 +157,11 @@ pub fn run(args: &PerfArgs) -> Result<()> {
                 c.motor_shaft_power_w,
                 c.battery_power_w,
                 ev_plant::report::wh_per_km_text(c.wh_per_km),
-                if c.sustainable { "" } else { "; NOT sustainable: above the full-accelerator force" }
+                if c.sustainable {
+                    ""
+                } else {
+                    "; NOT sustainable: above the full-accelerator force"
+                }
             ),
         ));
     }

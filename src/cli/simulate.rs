@@ -197,10 +197,17 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         || args.plots.is_some()
         || args.report.is_some()
         || args.bag.dir.is_some();
-    let bound = if keeps_steps { MAX_KEPT_STEPS } else { MAX_STEPS };
+    let bound = if keeps_steps {
+        MAX_KEPT_STEPS
+    } else {
+        MAX_STEPS
+    };
     if steps > bound && !args.force {
         let size = if args.csv.is_some() {
-            format!(", about {:.1} GB of --csv", (steps * CSV_ROW_BYTES) as f64 * 1e-9)
+            format!(
+                ", about {:.1} GB of --csv",
+                (steps * CSV_ROW_BYTES) as f64 * 1e-9
+            )
         } else {
             String::new()
         };
@@ -218,10 +225,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
 
     // Without a bag (which a signal finishes instead) a signal ends the run at once, and the
     // outputs being written go with it: README "The main job", no output left behind.
-    let writes_files = args.csv.is_some()
-        || args.json.is_some()
-        || args.plots.is_some()
-        || args.report.is_some();
+    let writes_files =
+        args.csv.is_some() || args.json.is_some() || args.plots.is_some() || args.report.is_some();
     let _exit_on_signal = if writes_files && args.bag.dir.is_none() {
         Some(StopSignals::watch(|name| {
             ev_plant::output::remove_partial_files();

@@ -119,7 +119,11 @@ impl Drawable for LedgerChart<'_> {
             let text = if r.kind == EntryKind::Total {
                 format!("{} Wh", rounded(r.wh, 1))
             } else {
-                format!("{} Wh ({} %)", rounded(r.wh, 1), rounded(100.0 * r.wh / total, 1))
+                format!(
+                    "{} Wh ({} %)",
+                    rounded(r.wh, 1),
+                    rounded(100.0 * r.wh / total, 1)
+                )
             };
             Text::new(
                 text,

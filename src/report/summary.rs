@@ -5,14 +5,19 @@ use crate::sim::Summary;
 
 /// A consumption as the summaries print it, "n/a" where it is not defined (no distance).
 pub fn wh_per_km_text(wh_per_km: Option<f64>) -> String {
-    wh_per_km.map_or("n/a (no distance driven)".into(), |v| format!("{v:.1} Wh/km"))
+    wh_per_km.map_or("n/a (no distance driven)".into(), |v| {
+        format!("{v:.1} Wh/km")
+    })
 }
 
 /// The laps of a run: whole ones, or a fraction when the battery emptied in one.
 fn laps_text(s: &Summary) -> String {
     let fraction = (s.laps_driven - s.laps_driven.round()).abs() > 0.005;
     if s.battery_empty_at_s.is_some() && fraction {
-        format!("{:.2} laps, the battery emptied in lap {}", s.laps_driven, s.laps)
+        format!(
+            "{:.2} laps, the battery emptied in lap {}",
+            s.laps_driven, s.laps
+        )
     } else {
         format!("{} lap{}", s.laps, if s.laps == 1 { "" } else { "s" })
     }
@@ -65,20 +70,29 @@ pub fn summary_rows(
         rows.insert(5, ("driven range (to empty)", format!("{range_km:.1} km")));
         rows.insert(
             6,
-            (
-                "battery empty",
+            ("battery empty", {
+                let after_s = s.sim_time_s - empty_s;
+                let rest = if after_s > 0.05 {
+                    format!(", no traction for the last {after_s:.1} s")
+                } else {
+                    String::new()
+                };
                 format!(
-                    "at t = {empty_s:.1} s, {range_km:.3} km: soc_min {:.2} reached, no traction for the last {:.1} s",
-                    params.battery.soc_min,
-                    (s.sim_time_s - empty_s).max(0.0)
-                ),
-            ),
+                    "at t = {empty_s:.1} s, {range_km:.3} km: soc_min {:.2} reached{rest}",
+                    params.battery.soc_min
+                )
+            }),
         );
     }
     if let Some(cap) = s.until_empty_lap_cap {
         rows.insert(
             5,
-            ("driven range (to empty)", format!("not reached: the battery is not empty after {cap} laps, the --until-empty cap")),
+            (
+                "driven range (to empty)",
+                format!(
+                    "not reached: the battery is not empty after {cap} laps, the --until-empty cap"
+                ),
+            ),
         );
     }
     rows

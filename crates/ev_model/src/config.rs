@@ -322,7 +322,10 @@ fn number_at(tree: &Value, key: &str) -> Result<f64, String> {
 fn whole_number(value: &Value) -> Result<u64, String> {
     match value.as_f64() {
         Some(x) if x >= 1.0 && x.fract() == 0.0 && x <= f64::from(u32::MAX) => Ok(x as u64),
-        _ => Err(format!("must be a whole number >= 1, got {}", value_text(value))),
+        _ => Err(format!(
+            "must be a whole number >= 1, got {}",
+            value_text(value)
+        )),
     }
 }
 

@@ -153,7 +153,11 @@ pub fn split_header(
 
 /// Refuse a header column that is not one of `known`: a misspelt optional column
 /// (`grade_pc`) would otherwise be ignored without a word.
-pub fn refuse_unknown_columns(columns: &[&str], known: &[&str], header: &str) -> Result<(), String> {
+pub fn refuse_unknown_columns(
+    columns: &[&str],
+    known: &[&str],
+    header: &str,
+) -> Result<(), String> {
     match columns.iter().find(|c| !known.contains(c)) {
         None => Ok(()),
         Some(unknown) => Err(format!(

@@ -54,8 +54,12 @@ impl Route {
         };
         let (header_line, header, columns, lines) = split_header(text).map_err(|e| err(None, e))?;
         let find = |name: &str| columns.iter().position(|c| *c == name);
-        refuse_unknown_columns(&columns, &["distance_m", "grade_pct", "elevation_m"], header)
-            .map_err(|e| err(Some(header_line), e))?;
+        refuse_unknown_columns(
+            &columns,
+            &["distance_m", "grade_pct", "elevation_m"],
+            header,
+        )
+        .map_err(|e| err(Some(header_line), e))?;
         let distance_col = find("distance_m").ok_or_else(|| {
             err(
                 Some(header_line),
