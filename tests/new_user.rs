@@ -46,7 +46,7 @@ fn an_empty_battery_is_reported_with_its_time_and_distance_and_blamed_for_the_lo
         "--cycle",
         "us06",
         "--laps",
-        "6",
+        "8",
         "--json",
         json.to_str().unwrap(),
     ]));
@@ -56,7 +56,7 @@ fn an_empty_battery_is_reported_with_its_time_and_distance_and_blamed_for_the_lo
         .expect("the battery empties");
     let range_km = s["driven_range_km"].as_f64().expect("a driven range");
     let sim_s = s["sim_time_s"].as_f64().unwrap();
-    // Six laps of US06 (6 × 600 s, 6 × 12.9 km) need more than the usable 18.4 kWh.
+    // Eight laps of US06 (8 × 600 s, 8 × 12.9 km) need more than the usable energy.
     assert!(empty_s > 600.0 && empty_s < sim_s - 600.0, "{empty_s}");
     assert!(range_km > 12.0 && range_km < s["distance_km"].as_f64().unwrap() + 1e-9);
     // With no traction the vehicle stands while the cycle drives on: that time is the
@@ -94,7 +94,7 @@ fn the_figures_shade_an_empty_battery_as_such_and_not_as_a_motor_limit() {
     let params = ev_plant::config::load(None, "vehicle_plant", &[]).unwrap();
     let cycle = Cycle::built_in("us06").unwrap();
     let options = RunOptions {
-        laps: 6,
+        laps: 8,
         ..RunOptions::default()
     };
     let mut trace = ev_plant::trace::RunTrace::new(&cycle, 0);

@@ -12,6 +12,16 @@ use std::process::Command;
 
 const README: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
 
+/// Commands this test runs: the offline program and the shell's `printf`. The FMU's block
+/// needs the `ev_fmu` library built and FMPy installed, so it is not run here.
+const CHECKED_COMMANDS: [&str; 5] = [
+    "ev_plant simulate",
+    "ev_plant perf",
+    "ev_plant cycles",
+    "cargo run --release",
+    "printf ",
+];
+
 /// The varying row, kept as the README has it.
 const WALL_TIME_ROW: &str = "simulated / wall time";
 
@@ -51,7 +61,13 @@ fn blocks(readme: &str) -> Vec<Block> {
                 }
                 i += 1;
             }
-            blocks.push(block);
+            let checked = block
+                .examples
+                .iter()
+                .all(|e| CHECKED_COMMANDS.iter().any(|c| e.command.starts_with(c)));
+            if checked {
+                blocks.push(block);
+            }
         } else if opens {
             // Skip a block of other text (shell without outputs, YAML, …).
             i += 1;
