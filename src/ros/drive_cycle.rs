@@ -39,8 +39,8 @@ node_parameters! {
         r#loop: bool = false, "", Range::Any, Restart;
         /// A rosbag2 directory whose speed topic is the cycle (replaces `cycle`); empty for none.
         bag: String = "", "", Range::Any, Restart;
-        /// The bag topic to read: std_msgs/Float64 in m/s, or vehicle/state's speed.
-        bag_topic: String = "reference_speed", "", Range::Any, Restart;
+        /// The bag topic to read: std_msgs/Float64 in m/s, or vehicle/state's speed; empty: the bag's reference_speed, else its vehicle/state.
+        bag_topic: String = "", "", Range::Any, Restart;
     }
 }
 
@@ -71,7 +71,8 @@ fn load_cycle(own: &DriveCycleParams) -> anyhow::Result<Cycle> {
     if own.bag.is_empty() {
         Ok(Cycle::load(&own.cycle)?)
     } else {
-        crate::bag::reference::load_cycle(std::path::Path::new(&own.bag), &own.bag_topic)
+        // The cycle's name says which topic it is (logged at start).
+        crate::bag::reference::load_cycle(std::path::Path::new(&own.bag), Some(&own.bag_topic))
     }
 }
 

@@ -46,6 +46,8 @@ pub enum BagError {
     },
     #[error(transparent)]
     UnknownType(#[from] UnknownType),
+    #[error("{}: is a file; a bag is written into a new directory", dir.display())]
+    IsFile { dir: PathBuf },
     #[error("{}: exists and is not empty; a bag needs a new directory", dir.display())]
     NotEmpty { dir: PathBuf },
     #[error("the split period must be positive")]

@@ -96,6 +96,11 @@ impl BagWriter {
     /// Create the bag directory `dir`; refuses a directory that exists and is not empty (as
     /// `ros2 bag record -o` does), so a bag is never mixed into another.
     pub fn create(dir: &Path, options: WriterOptions) -> Result<Self, BagError> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(BagError::IsFile {
+                dir: dir.to_path_buf(),
+            });
+        }
         if dir.exists()
             && std::fs::read_dir(dir)
                 .map_err(BagError::io(dir, "cannot read"))?

@@ -6,7 +6,9 @@
 use std::path::Path;
 
 use crate::route::{Route, RouteCursor};
-pub use crate::table::{data_lines, fields_of, grade_pct_to_rad, split_header, CycleError};
+pub use crate::table::{
+    data_lines, fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError,
+};
 
 /// A named part of a cycle (WLTC's Low/Medium/High/Extra-high, NEDC's ECE/EUDC, …).
 #[derive(Debug, Clone, PartialEq)]
@@ -108,6 +110,9 @@ const BUILT_IN: &[BuiltIn] = &[
     },
 ];
 
+/// The columns a cycle file may have.
+pub const CYCLE_COLUMNS: [&str; 4] = ["time_s", "speed_mps", "speed_kmh", "grade_pct"];
+
 /// The default cycle of `ev_plant simulate`.
 pub const DEFAULT_CYCLE: &str = "wltc_class3b";
 
@@ -170,6 +175,11 @@ impl Cycle {
         };
         let (header_line, header, columns, lines) = split_header(text).map_err(|e| err(None, e))?;
         let find = |name: &str| columns.iter().position(|c| *c == name);
+        let known_columns = if find("time_s").is_some() {
+            refuse_unknown_columns(&columns, &CYCLE_COLUMNS, header)
+        } else {
+            Ok(())
+        };
         let time_col = find("time_s").ok_or_else(|| {
             let hint = if find("distance_m").is_some() {
                 " (a grade profile by distance is a route: give it with --route)"
@@ -197,6 +207,7 @@ impl Cycle {
                 ));
             }
         };
+        known_columns.map_err(|e| err(Some(header_line), e))?;
         let grade_col = find("grade_pct");
 
         let mut time_s = Vec::new();

@@ -24,9 +24,12 @@ impl fmt::Display for CycleError {
 impl std::error::Error for CycleError {}
 
 /// The lines of a CSV that hold data or the header, 1-based, trimmed: `#` comments and blank
-/// lines skipped (cycles and routes share the format).
+/// lines skipped (cycles and routes share the format). A leading byte-order mark (a
+/// spreadsheet's "CSV UTF-8") is not part of the header.
 pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines()
+    text.strip_prefix('\u{feff}')
+        .unwrap_or(text)
+        .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
@@ -62,5 +65,25 @@ pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
         Err(format!("grade {grade_pct} % is steeper than 45°"))
     } else {
         Ok((grade_pct / 100.0).atan())
+    }
+}
+
+/// Refuse a header column that is not one of `known`: a misspelt optional column
+/// (`grade_pc`) would otherwise be ignored without a word.
+pub fn refuse_unknown_columns(
+    columns: &[&str],
+    known: &[&str],
+    header: &str,
+) -> Result<(), String> {
+    match columns.iter().find(|c| !known.contains(c)) {
+        None => Ok(()),
+        Some(unknown) => Err(format!(
+            "unknown column `{unknown}` in `{header}` (the columns are {})",
+            known
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
 }

@@ -98,23 +98,28 @@ impl State {
         with_cell_model!(params.battery.model, C => C::rest_voltage_v(&params.battery, self))
     }
 
-    /// Consumption so far [Wh/km]; 0 until a metre has been driven.
-    pub fn wh_per_km(&self) -> f64 {
-        if self.distance_m < 1.0 {
-            0.0
-        } else {
-            self.ledger.battery_wh() / (self.distance_m / 1000.0)
-        }
+    /// Consumption so far [Wh/km]; not defined (`None`) until a metre has been driven — the
+    /// one rule for every summary (README "The main job").
+    pub fn consumption_wh_per_km(&self) -> Option<f64> {
+        (self.distance_m >= 1.0).then(|| self.ledger.battery_wh() / (self.distance_m / 1000.0))
     }
 
-    /// Range estimate from the consumption so far (eqs. 20–21) [km]; 0 while unknown.
+    /// Range estimate from the consumption so far (eqs. 20–21) [km]; not defined while the
+    /// consumption is not, or is not positive (no energy drawn per km: no finite range).
+    pub fn range_estimate(&self, params: &Params) -> Option<f64> {
+        self.consumption_wh_per_km()
+            .filter(|&wh_per_km| wh_per_km > 0.0)
+            .map(|wh_per_km| params.battery.usable_energy_wh() / wh_per_km)
+    }
+
+    /// [`State::consumption_wh_per_km`] as a message field carries it: 0 while not defined.
+    pub fn wh_per_km(&self) -> f64 {
+        self.consumption_wh_per_km().unwrap_or(0.0)
+    }
+
+    /// [`State::range_estimate`] as a message field carries it: 0 while not defined.
     pub fn range_estimate_km(&self, params: &Params) -> f64 {
-        let wh_per_km = self.wh_per_km();
-        if wh_per_km > 0.0 {
-            params.battery.usable_energy_wh() / wh_per_km
-        } else {
-            0.0
-        }
+        self.range_estimate(params).unwrap_or(0.0)
     }
 }
 
@@ -531,17 +536,18 @@ fn step_with<C: CellModel>(
     let mut limits = Limits::at_soc(state.battery.soc, &params.battery);
     let (cell_voc, max_pack_power_w, source) = C::source(&params.battery, state, caches, dt_s);
 
-    // Motor: the accelerator's torque within the envelope, none from an empty battery.
+    // Motor: the accelerator's torque within the envelope; none from an empty battery, which
+    // (not the motor) is then what limits the vehicle.
     let motor_torque =
         params
             .motor
             .traction_torque(applied.accelerator, rpm0, &mut caches.envelope_cursor);
-    if let Some(region) = motor_torque.bound_by {
-        limits.bound_by(region);
-    }
     let torque_nm = if limits.battery_empty {
         0.0
     } else {
+        if let Some(region) = motor_torque.bound_by {
+            limits.bound_by(region);
+        }
         motor_torque.torque_nm
     };
 
