@@ -1,4 +1,4 @@
-//! The ROS 2 layer (DESIGN.md §4): three nodes over the model core, on `ros2-client` (pure
+//! The ROS 2 layer (README "ROS 2 nodes"): three nodes over the model core, on `ros2-client` (pure
 //! Rust, RustDDS). One module per ROS concept; the executables in `src/bin/` only call
 //! [`node::main`] with a node's parameters and loop.
 //!
@@ -11,6 +11,7 @@
 //!   every change; [`param_services`]: the parameter services answered from it.
 //! - [`safety`]: command validation, counting and the timeout.
 //! - [`plant_topics`]: the names and types of the topics the plant publishes.
+//! - [`plant_bag`]: those topics and their messages written into a bag (offline runs, recorder).
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).
 //! - [`stall`]: replacing a writer that a frozen reliable subscriber has wedged.
@@ -24,12 +25,14 @@ pub mod context;
 pub mod drive_cycle;
 pub mod driver;
 pub mod limits;
-pub mod msgs;
+// The messages, from the `ev_msgs` crate the bags use too (its `ros2` feature: publishable).
+pub use ev_msgs as msgs;
 pub mod node;
 pub mod operator;
 pub mod param_services;
 pub mod params;
 pub mod plant;
+pub mod plant_bag;
 pub mod plant_topics;
 pub mod report;
 pub mod safety;

@@ -2,7 +2,7 @@
 //! entry points (`ffi`) only translate pointers into calls of these methods.
 
 use ev_model::config;
-use ev_model::model::{self, driver, DriverState, Inputs, Limits, Outputs, Params, State};
+use ev_model::model::{self, driver, Caches, DriverState, Inputs, Limits, Outputs, Params, State};
 use ev_model::sim::{step_ns, MAX_DT_S};
 use serde_yaml::Value;
 
@@ -38,6 +38,7 @@ pub struct Core {
     reference_mode: bool,
     inputs: [f64; 4],
     state: State,
+    caches: Caches,
     driver: DriverState,
     last: Outputs,
     start_ns: i64,
@@ -58,6 +59,7 @@ impl Core {
             reference_mode: false,
             inputs: [0.0; 4],
             state: State::new(&params),
+            caches: Caches::default(),
             driver: DriverState::default(),
             last: Outputs::default(),
             start_ns: 0,
@@ -112,7 +114,13 @@ impl Core {
                 grade_rad: self.inputs[INPUT_GRADE],
             }
         };
-        self.last = model::step_prepared(&self.params, &self.prepared, &mut self.state, &inputs);
+        self.last = model::step_prepared(
+            &self.params,
+            &self.prepared,
+            &mut self.state,
+            &mut self.caches,
+            &inputs,
+        );
     }
 }
 
@@ -221,6 +229,7 @@ impl Instance {
         }
         c.prepare();
         c.state = State::new(&c.params);
+        c.caches = Caches::default();
         c.driver = DriverState::default();
         c.elapsed_ns = 0;
         c.rest_outputs();
@@ -511,12 +520,13 @@ mod tests {
         inst.do_step(0.0, 1.0).unwrap();
         let params = config::load(None, NODE_NAME, &[]).unwrap();
         let mut state = State::new(&params);
+        let mut caches = Caches::default();
         let inputs = Inputs {
             accelerator: 1.0,
             ..Inputs::default()
         };
         for _ in 0..100 {
-            model::step(&params, &mut state, &inputs, 0.01);
+            model::step(&params, &mut state, &mut caches, &inputs, 0.01);
         }
         assert_eq!(
             inst.get_real(vr(&inst, "speed_mps")).unwrap(),

@@ -14,7 +14,7 @@ use std::time::Instant;
 use ev_model::config::{self, ConfigError};
 use ev_model::cycle::{Cycle as ModelCycle, CycleError};
 use ev_model::model::performance::PerformanceSummary;
-use ev_model::model::{self, Inputs, Pedals, Prepared, State};
+use ev_model::model::{self, Caches, Inputs, Pedals, Prepared, State};
 use ev_model::route::Route;
 use ev_model::sim::{self, Record, RunError, RunOptions, STEP_COLUMNS};
 use ev_model::study::objective::Point;
@@ -532,6 +532,8 @@ fn step_columns() -> Vec<&'static str> {
 #[derive(Clone)]
 pub struct PlantState {
     state: State,
+    // The run's caches go with the state, so a rolled-back plant steps on bit for bit.
+    caches: Caches,
     dt_s: f64,
 }
 
@@ -623,6 +625,7 @@ pub struct Plant {
     params: model::Params,
     prepared: Prepared,
     state: State,
+    caches: Caches,
     dt_s: f64,
     dt_ns: u64,
 }
@@ -640,7 +643,13 @@ impl Plant {
             brake,
             grade_rad,
         };
-        let outputs = model::step_prepared(&self.params, &self.prepared, &mut self.state, &inputs);
+        let outputs = model::step_prepared(
+            &self.params,
+            &self.prepared,
+            &mut self.state,
+            &mut self.caches,
+            &inputs,
+        );
         Record {
             t_s: sim::ns_to_s(self.state.step * self.dt_ns),
             lap: 0,
@@ -683,6 +692,7 @@ impl Plant {
         Ok(Self {
             prepared: Prepared::new(&params, dt_s),
             state: State::new(&params),
+            caches: Caches::default(),
             params,
             dt_s,
             dt_ns: sim::step_ns(dt_s),
@@ -762,6 +772,7 @@ impl Plant {
     fn get_state(&self) -> PlantState {
         PlantState {
             state: self.state.clone(),
+            caches: self.caches,
             dt_s: self.dt_s,
         }
     }
@@ -769,11 +780,13 @@ impl Plant {
     #[setter]
     fn set_state(&mut self, state: &PlantState) {
         self.state = state.state.clone();
+        self.caches = state.caches;
     }
 
     /// Back to rest, battery at `battery.soc_initial`.
     fn reset(&mut self) {
         self.state = State::new(&self.params);
+        self.caches = Caches::default();
     }
 
     #[getter]

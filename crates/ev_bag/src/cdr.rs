@@ -11,9 +11,7 @@ use byteorder::LittleEndian;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::ros::msgs::{
-    BatteryState, Clock, DriverCommand, Float64, Header, Odometry, Time, VehicleState,
-};
+use ev_msgs::{BatteryState, Clock, DriverCommand, Float64, Header, Odometry, Time, VehicleState};
 
 /// CDR_LE encapsulation, options 0.
 pub const ENCAPSULATION: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -266,7 +264,7 @@ impl CdrEncode for VehicleState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::msgs::Vector3;
+    use ev_msgs::Vector3;
 
     #[test]
     fn float64_is_header_then_eight_bytes() {

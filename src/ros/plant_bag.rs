@@ -1,15 +1,15 @@
 //! The live plant's topics in a bag: the same names (relative, under a namespace), types and
-//! messages `vehicle_plant` publishes (DESIGN.md §4), built by the ROS layer's own
+//! messages `vehicle_plant` publishes (README "ROS 2 nodes"), built by the ROS layer's own
 //! [`report`] functions, so an offline bag and a live recording are interchangeable.
 
+use super::args::expand_name;
+use super::msgs::{Clock, DriverCommand, Float64, Time};
+use super::plant;
+use super::plant_topics::{GraphTopic, OUTPUTS};
+use super::report::{self, Frames, StepContext};
 use crate::model::{Outputs, Params, State};
-use crate::ros::args::expand_name;
-use crate::ros::msgs::{Clock, DriverCommand, Float64, Time};
-use crate::ros::plant;
-use crate::ros::plant_topics::{GraphTopic, OUTPUTS};
-use crate::ros::report::{self, Frames, StepContext};
 
-use super::writer::{BagWriter, TopicId};
+use crate::bag::{BagError, BagWriter, TopicId};
 
 /// What the nodes subscribe to (recordable too).
 pub const PLANT_INPUTS: &[GraphTopic] = &[
@@ -47,7 +47,7 @@ pub struct PlantTopics {
 }
 
 impl PlantTopics {
-    pub fn add(writer: &mut BagWriter, namespace: &str, frames: Frames) -> anyhow::Result<Self> {
+    pub fn add(writer: &mut BagWriter, namespace: &str, frames: Frames) -> Result<Self, BagError> {
         let mut ids = Vec::with_capacity(OUTPUTS.len());
         for t in &OUTPUTS {
             ids.push(writer.add_topic_named(&expand_name(t.name, namespace), &t.full_type())?);
@@ -66,7 +66,7 @@ impl PlantTopics {
         state: &State,
         out: &Outputs,
         ctx: &StepContext,
-    ) -> anyhow::Result<()> {
+    ) -> Result<(), BagError> {
         let t = ctx.stamp_ns;
         let [clock, vstate, odom, speed, torque, motor_speed, voltage, current, soc, battery] =
             self.ids;
@@ -107,7 +107,7 @@ mod tests {
     use super::*;
     use crate::bag::cdr::{self, CdrEncode};
     use crate::bag::{Bag, WriterOptions};
-    use crate::model::{self, Inputs};
+    use crate::model::{self, Caches, Inputs};
     use crate::ros::msgs::RosType;
     use crate::ros::plant_topics::{
         Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
@@ -133,13 +133,14 @@ mod tests {
     fn a_step_is_written_as_the_plant_publishes_it() {
         let params = crate::config::load(None, plant::NAME, &[]).expect("embedded parameters");
         let mut state = State::new(&params);
+        let mut caches = Caches::default();
         let inputs = Inputs {
             accelerator: 0.5,
             ..Inputs::default()
         };
         let mut out = report::outputs_at_rest(&params, &state);
         for _ in 0..50 {
-            out = model::step(&params, &mut state, &inputs, 0.01);
+            out = model::step(&params, &mut state, &mut caches, &inputs, 0.01);
         }
         let ctx = StepContext {
             stamp_ns: 500_000_000,
