@@ -5,13 +5,14 @@
 #      rosbags, numpy, pytest, and the rosidl/ament/cmake/ninja pieces that build .msg packages),
 #   3. the fix for the wheels' *__rosidl_generator_pyExport.cmake files (hard-coded /opt/python/...
 #      include folders of the wheel build machine),
-#   4. the repository's own msg package (package.xml, CMakeLists.txt, msg/), built with cmake+ninja
-#      in $VENV/build/ev_plant_msgs and installed into the venv prefix, so that
+#   4. the repository's own msg package (package.xml, CMakeLists.txt, msg/) and the Autoware
+#      interface packages of msg/autoware/, built with cmake+ninja in $VENV/build/<package> and
+#      installed into the venv prefix, so that
 #      `$VENV/bin/python -c "from ev_plant.msg import VehicleState, DriverCommand"` works.
-# Idempotent: pip is skipped while the stamp records the same requirements hash, and the msg build
-# while the hash of msg/*.msg, package.xml and CMakeLists.txt is unchanged. Prints one line per
-# stage with its time. Needs the package registry (run it outside any network namespace), a C/C++
-# compiler and Python headers (Python.h) for the interpreter.
+# Idempotent: pip is skipped while the stamp records the same requirements hash, and the msg
+# builds while the hash of msg/ (msg/autoware/ included), package.xml and CMakeLists.txt is
+# unchanged. Prints one line per stage with its time. Needs the package registry (run it outside
+# any network namespace), a C/C++ compiler and Python headers (Python.h) for the interpreter.
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -131,46 +132,73 @@ EOF
 ) || die "patching the pyExport.cmake files failed"
 stage_done "$PATCHED"
 
-# --- msgs: build and install the repository's msg package --------------------------------------
+# --- msgs: build and install the repository's interface packages -------------------------------
+# ev_plant's own (the repository root: package.xml, CMakeLists.txt, msg/) and, before it, the
+# Autoware types its Autoware adapter speaks (msg/autoware/*/, README "Autoware") with tf2_msgs,
+# which no PyPI wheel carries. Each is a plain ament package, built with cmake+ninja in
+# $VENV/build/<name> and installed into the venv prefix; all are rebuilt when any input changes.
 stage_start msgs
+MSG_PACKAGES=()
+for d in "$REPO"/msg/autoware/*/; do
+    [[ -f "$d/package.xml" ]] && MSG_PACKAGES+=("${d%/}")
+done
+MSG_PACKAGES+=("$REPO")
 MSG_HASH=$( {
     echo "recipe $MSG_RECIPE"
     echo "$PIP_HASH"
     cd "$REPO"
-    for f in package.xml CMakeLists.txt msg/*.msg; do
+    for f in package.xml CMakeLists.txt msg/*.msg msg/autoware/interface_package.cmake msg/autoware/*/package.xml \
+        msg/autoware/*/CMakeLists.txt msg/autoware/*/msg/*.msg; do
         echo "== $f"
         cat "$f"
     done
 } | sha)
-if [[ -f "$MSG_STAMP" && "$(cat "$MSG_STAMP")" == "$MSG_HASH" && -f "$VENV/share/ev_plant/package.xml" ]]; then
-    stage_done "cached (msg/, package.xml, CMakeLists.txt unchanged)"
-else
-    rm -f "$MSG_STAMP"
-    mkdir -p "$LOG_DIR"
+# Build and install the package in $1 (its directory name, or ev_plant for the root).
+build_msg_package() {
+    local src=$1 name
+    name=$(sed -n 's:.*<name>\(.*\)</name>.*:\1:p' "$src/package.xml" | head -n 1)
+    [[ -n "$name" ]] || die "$src/package.xml names no package"
+    local build="$VENV/build/${name}_msgs"
+    [[ "$name" == ev_plant ]] || build="$VENV/build/$name"
     # Uninstall what the previous build installed (a removed .msg must not linger), then build
     # from a clean build directory.
-    if [[ -f "$BUILD_DIR/install_manifest.txt" ]]; then
+    if [[ -f "$build/install_manifest.txt" ]]; then
         while IFS= read -r f; do
             case "$f" in "$VENV"/*) rm -f -- "$f" ;; esac
-        done <"$BUILD_DIR/install_manifest.txt"
+        done <"$build/install_manifest.txt"
     fi
-    rm -rf "$BUILD_DIR"
-    export CMAKE_PREFIX_PATH="$VENV" AMENT_PREFIX_PATH="$VENV"
-    export PATH="$VENV/bin:$PATH"
-    logged "$LOG_DIR/msgs-configure.log" "$VENV/bin/cmake" -S "$REPO" -B "$BUILD_DIR" -G Ninja \
+    rm -rf "$build"
+    logged "$LOG_DIR/$name-configure.log" "$VENV/bin/cmake" -S "$src" -B "$build" -G Ninja \
         -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja" \
         -DCMAKE_BUILD_TYPE=Release \
         -DBUILD_TESTING=OFF \
         -DPython3_EXECUTABLE="$PY" \
         -DCMAKE_INSTALL_PREFIX="$VENV"
-    logged "$LOG_DIR/msgs-build.log" "$VENV/bin/cmake" --build "$BUILD_DIR"
-    logged "$LOG_DIR/msgs-install.log" "$VENV/bin/cmake" --install "$BUILD_DIR"
+    logged "$LOG_DIR/$name-build.log" "$VENV/bin/cmake" --build "$build"
+    logged "$LOG_DIR/$name-install.log" "$VENV/bin/cmake" --install "$build"
+    BUILT+=("$name")
+}
+if [[ -f "$MSG_STAMP" && "$(cat "$MSG_STAMP")" == "$MSG_HASH" && -f "$VENV/share/ev_plant/package.xml" ]]; then
+    stage_done "cached (msg/, package.xml, CMakeLists.txt unchanged)"
+else
+    rm -f "$MSG_STAMP"
+    mkdir -p "$LOG_DIR"
+    export CMAKE_PREFIX_PATH="$VENV" AMENT_PREFIX_PATH="$VENV"
+    export PATH="$VENV/bin:$PATH"
+    BUILT=()
+    for src in "${MSG_PACKAGES[@]}"; do
+        build_msg_package "$src"
+    done
     echo "$MSG_HASH" >"$MSG_STAMP"
-    stage_done "built and installed ev_plant msgs into $VENV"
+    stage_done "built and installed ${BUILT[*]} into $VENV"
 fi
 
 # --- check -------------------------------------------------------------------------------------
 stage_start check
-"$PY" -c 'import rclpy, rosbags, numpy; from ev_plant.msg import VehicleState, DriverCommand' \
-    || die "the venv cannot import rclpy / ev_plant.msg (delete $VENV and rerun)"
-stage_done "rclpy, rosbags, numpy and ev_plant.msg import"
+"$PY" -c 'import rclpy, rosbags, numpy; from ev_plant.msg import VehicleState, DriverCommand
+from autoware_control_msgs.msg import Control
+from autoware_vehicle_msgs.msg import VelocityReport, ActuationCommandStamped
+from tier4_vehicle_msgs.msg import BatteryStatus
+from tf2_msgs.msg import TFMessage' \
+    || die "the venv cannot import rclpy / ev_plant.msg / the Autoware types (delete $VENV and rerun)"
+stage_done "rclpy, rosbags, numpy, ev_plant.msg and the Autoware types import"

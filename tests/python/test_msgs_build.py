@@ -40,7 +40,7 @@ FIELD_RE = re.compile(r"^(?P<type>[A-Za-z][\w/]*(?:<=\d+)?)(?P<array>\[(?:<=)?\d
 CONSTANT_RE = re.compile(r"^\S+\s+[A-Z][A-Z0-9_]*\s*=")
 
 
-def _rosidl_type(msg_type: str, array: str | None) -> str:
+def _rosidl_type(msg_type: str, array: str | None, package: str = "ev_plant") -> str:
     bounded_string = re.fullmatch(r"(w?string)<=(\d+)", msg_type)
     if bounded_string:
         base = f"{bounded_string.group(1)}<{bounded_string.group(2)}>"
@@ -51,7 +51,7 @@ def _rosidl_type(msg_type: str, array: str | None) -> str:
     elif "/" in msg_type:
         base = msg_type
     else:  # a type of this package, named without its package
-        base = f"ev_plant/{msg_type}"
+        base = f"{package}/{msg_type}"
     if not array:
         return base
     inner = array[1:-1]
@@ -62,7 +62,7 @@ def _rosidl_type(msg_type: str, array: str | None) -> str:
     return f"{base}[{inner}]"
 
 
-def parse_msg(path: Path) -> list[tuple[str, str]]:
+def parse_msg(path: Path, package: str = "ev_plant") -> list[tuple[str, str]]:
     """(name, rosidl type) of each field of a .msg file, in order; constants are skipped."""
     fields = []
     for lineno, raw in enumerate(path.read_text().splitlines(), 1):
@@ -71,7 +71,7 @@ def parse_msg(path: Path) -> list[tuple[str, str]]:
             continue
         m = FIELD_RE.match(line)
         assert m, f"{path.name}:{lineno}: cannot parse field line {raw!r}"
-        fields.append((m["name"], _rosidl_type(m["type"], m["array"])))
+        fields.append((m["name"], _rosidl_type(m["type"], m["array"], package)))
     return fields
 
 
@@ -109,6 +109,28 @@ def test_parser_sees_every_line(name):
     text = (MSG_DIR / f"{name}.msg").read_text().splitlines()
     lines = [ln for ln in text if ln.split("#", 1)[0].strip()]
     assert len(parse_msg(MSG_DIR / f"{name}.msg")) == len(lines) > 2
+
+
+# The Autoware interface packages of msg/autoware/ (README "Autoware"), built the same way.
+AUTOWARE_DIR = MSG_DIR / "autoware"
+AUTOWARE_MSGS = sorted((p.parent.parent.name, p.stem) for p in AUTOWARE_DIR.glob("*/msg/*.msg"))
+
+
+def test_the_autoware_packages_hold_the_types_the_adapter_speaks():
+    assert {pkg for pkg, _ in AUTOWARE_MSGS} == {
+        "autoware_control_msgs", "autoware_vehicle_msgs", "tier4_vehicle_msgs", "tf2_msgs"}
+    assert len(AUTOWARE_MSGS) == 15
+
+
+@pytest.mark.parametrize("package,name", AUTOWARE_MSGS)
+def test_autoware_types_match_their_msg_files(package, name):
+    import importlib
+
+    cls = getattr(importlib.import_module(f"{package}.msg"), name)
+    cls.__import_type_support__()
+    assert cls._TYPE_SUPPORT is not None
+    expected = parse_msg(AUTOWARE_DIR / package / "msg" / f"{name}.msg", package)
+    assert list(cls.get_fields_and_field_types().items()) == expected
 
 
 # --- two rclpy processes -----------------------------------------------------------------------

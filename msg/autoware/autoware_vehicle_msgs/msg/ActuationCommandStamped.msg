@@ -1,0 +1,3 @@
+# autoware_vehicle_msgs/msg/ActuationCommandStamped.
+std_msgs/Header header
+autoware_vehicle_msgs/ActuationCommand actuation

@@ -1,0 +1,3 @@
+# autoware_vehicle_msgs/msg/ActuationStatusStamped.
+std_msgs/Header header
+autoware_vehicle_msgs/ActuationStatus status

@@ -1,0 +1,3 @@
+# autoware_vehicle_msgs/msg/Engage.
+builtin_interfaces/Time stamp
+bool engage
