@@ -6,8 +6,11 @@
 //! - [`bag`]: rosbag2 bags (MCAP) written and read natively.
 //! - [`study`]: parameter sweeps over the simulator, objectives, shards and plots.
 //! - [`ros`]: the ROS 2 nodes (`vehicle_plant`, `driver_model`, `drive_cycle`).
+//! - [`autoware`]: the adapter that puts the plant under an Autoware graph, with its kinematic
+//!   lateral model and the pedal maps.
 //! - [`trace`]: a run as time series; [`plot`] and [`report`] turn it into figures and a page.
 
+pub mod autoware;
 pub mod bag;
 pub mod compare;
 pub mod fuzzing;

@@ -36,6 +36,8 @@ enum Command {
     Perf(cli::perf::PerfArgs),
     /// Run the simulator over a grid of parameters (`sweep merge` joins shards).
     Sweep(cli::sweep::SweepArgs),
+    /// Accelerator and brake maps in the CSV format of Autoware's raw_vehicle_cmd_converter.
+    AutowareMaps(cli::autoware_maps::AutowareMapsArgs),
 }
 
 fn main() -> ExitCode {
@@ -55,6 +57,7 @@ fn main() -> ExitCode {
         Command::Bag(args) => cli::bag::run(&args),
         Command::Perf(args) => cli::perf::run(&args),
         Command::Sweep(args) => cli::sweep::run(&args),
+        Command::AutowareMaps(args) => cli::autoware_maps::run(&args),
         Command::Cycles => {
             cli::cycles::run();
             Ok(())

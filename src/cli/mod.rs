@@ -1,6 +1,7 @@
 //! The subcommands of `ev_plant`, one module each. They only translate: arguments into
 //! parameters and run options, results into text and files.
 
+pub mod autoware_maps;
 pub mod bag;
 pub mod compare;
 pub mod compare_battery;

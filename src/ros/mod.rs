@@ -42,6 +42,7 @@ pub fn node_parameter_names() -> Vec<&'static str> {
         driver::parameters(),
         drive_cycle::parameters(),
         operator::parameters(),
+        crate::autoware::node::parameters(),
         node::common_params(),
     ]
     .iter()

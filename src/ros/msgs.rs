@@ -5,7 +5,7 @@
 //! `std_msgs`, `sensor_msgs`, `nav_msgs` or `rosgraph_msgs`; the ev_plant types mirror
 //! `msg/DriverCommand.msg` and `msg/VehicleState.msg` (a Python test compares the two).
 
-use ros2_client::{Message, MessageTypeName};
+use ros2_client::MessageTypeName;
 use serde::de::{Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeTuple, Serializer};
 use serde::{Deserialize, Serialize};
@@ -21,13 +21,15 @@ pub trait RosType {
 
 macro_rules! ros_type {
     ($t:ty, $package:literal, $name:literal) => {
-        impl Message for $t {}
-        impl RosType for $t {
+        impl ::ros2_client::Message for $t {}
+        impl $crate::ros::msgs::RosType for $t {
             const PACKAGE: &'static str = $package;
             const NAME: &'static str = $name;
         }
     };
 }
+// For the Autoware types (src/autoware/msgs.rs).
+pub(crate) use ros_type;
 
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]

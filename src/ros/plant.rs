@@ -90,7 +90,8 @@ fn input_mode_check(v: &ParameterValue) -> Result<(), String> {
     }
 }
 
-fn route_check(v: &ParameterValue) -> Result<(), String> {
+/// A route parameter: empty (none) or a route CSV that loads.
+pub fn route_check(v: &ParameterValue) -> Result<(), String> {
     match v {
         ParameterValue::String(s) if s.is_empty() => Ok(()),
         ParameterValue::String(s) => Route::load(std::path::Path::new(s))

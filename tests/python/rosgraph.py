@@ -24,7 +24,7 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 # test namespace); a lost first announcement is repeated by RustDDS every 10 s, so allow for
 # two periods on a loaded machine.
 DISCOVERY_TIMEOUT_S = 30.0
-NODE_NAMES = ("vehicle_plant", "driver_model", "drive_cycle")
+NODE_NAMES = ("vehicle_plant", "driver_model", "drive_cycle", "autoware_interface")
 
 
 def node_binaries() -> dict[str, Path]:

@@ -1,0 +1,10 @@
+//! `autoware_interface`: see [`ev_plant::autoware::node`]. Usage: `autoware_interface [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
+
+use std::process::ExitCode;
+
+use ev_plant::autoware::node;
+use ev_plant::ros::node as ros_node;
+
+fn main() -> ExitCode {
+    ros_node::main(node::NAME, node::parameters(), true, node::run)
+}
