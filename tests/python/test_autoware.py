@@ -161,7 +161,7 @@ def test_a_velocity_profile_is_followed_within_a_tenth_and_traces_the_bicycle_ci
     state_by_stamp = {stamp_ns(s.header): s for s in states.messages()}
     rs = by_stamp(reports.messages())
     assert len(rs) == steps + 1, "one velocity report per step, from t = 0"
-    limited, checked = [], 0
+    limited, checked, worst = [], 0, 0.0
     for before, after in zip(rs, rs[1:]):
         t0 = stamp_ns(before.header) * 1e-9
         v0, v1 = before.longitudinal_velocity, after.longitudinal_velocity
@@ -172,13 +172,15 @@ def test_a_velocity_profile_is_followed_within_a_tenth_and_traces_the_bicycle_ci
         flags = [n for n in ("limit_motor_torque", "limit_motor_power", "limit_motor_rpm",
                              "limit_battery_power", "limit_regen_power") if getattr(s, n)]
         measured = (v1 - v0) / DT_S
-        if flags:
-            limited.append((round(t0, 2), flags))
+        if abs(measured - target) <= 0.1:
+            checked += 1
+            worst = max(worst, abs(measured - target))
             continue
-        checked += 1
-        assert abs(measured - target) <= 0.1, (t0, measured, target)
+        # Off by more: only where a limit of the motor, battery or regen stopped the vehicle.
+        assert flags, (t0, measured, target)
+        limited.append((round(t0, 2), flags))
     assert checked > 0.9 * steps, (checked, limited[:5])
-    print(f"{checked} steps within 0.1 m/s²; limited steps: {len(limited)} {limited[:3]}")
+    print(f"{checked} of {steps} steps within 0.1 m/s² (worst {worst:.4f}); limited: {len(limited)} {limited[:3]}")
 
     # The circle: after the steering settled, on every pose that moved.
     os_ = by_stamp(odoms.messages())
