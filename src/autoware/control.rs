@@ -17,7 +17,7 @@
 //!   stopped as on a timeout.
 
 use crate::model::Pedals;
-use crate::ros::safety::{check_pedals, BadInput, Freshness, Verdict};
+use crate::ros::safety::{check_pedals, BadInput, Freshness, Health, Verdict};
 
 use super::maps::PedalMaps;
 use super::msgs::{gear, ActuationCommandStamped, Control};
@@ -185,7 +185,7 @@ impl Adapter {
         &mut self,
         now_ns: u64,
         checked: (Option<Demand>, Verdict),
-        what: &str,
+        what: &'static str,
     ) -> Option<String> {
         let (demand, verdict) = checked;
         if let Some(d) = demand {
@@ -233,9 +233,14 @@ impl Adapter {
         speed_mps: f64,
         maps: &PedalMaps,
     ) -> (Decision, Option<String>) {
-        let (timed_out, line) =
-            self.fresh
-                .poll(now_ns, self.tuning.command_timeout_ns, "Autoware commands");
+        let (timed_out, health) = self.fresh.poll(now_ns, self.tuning.command_timeout_ns);
+        let line = health.map(|h| match h {
+            Health::TimedOut => format!(
+                "Autoware commands: nothing valid for more than {:.3} s: accelerator released, timeout brake applied",
+                self.tuning.command_timeout_ns as f64 * 1e-9
+            ),
+            Health::Resumed => "Autoware commands resumed".to_string(),
+        });
         let hold_steering = self.last_steering_rad();
         let stop = Pedals {
             accelerator: 0.0,

@@ -8,7 +8,6 @@
 //! then runs the whole graph deterministically (README "Autoware").
 
 use futures::StreamExt;
-use ros2_client::ParameterValue;
 
 use crate::model::Params;
 use crate::ros::clock::{Answer, Answered};
@@ -16,9 +15,9 @@ use crate::ros::msgs::{
     Covariance, DriverCommand, Header, Odometry, PoseWithCovariance, Quaternion, Time,
     TwistWithCovariance, Vector3, VehicleState,
 };
-use crate::ros::node::{shutdown_signal, RosNode};
-use crate::ros::params::{checks, NodeParam, ParamHandle};
-use crate::ros::plant_topics;
+use crate::ros::node::{shutdown_signal, NodeDoc, RosNode, TopicDoc};
+use crate::ros::params::{node_parameters, ParamTable, Range};
+use crate::ros::plant_topics::{self, Topic};
 use crate::route::Route;
 use crate::sim::ns_to_s;
 
@@ -50,70 +49,87 @@ pub mod topics {
     pub const PLANT_COMMAND: &str = "cmd/driver";
 }
 
-const INPUT: &str = "input";
-const LOCKSTEP: &str = "lockstep";
-const COMMAND_TIMEOUT_S: &str = "command_timeout_s";
-const TIMEOUT_BRAKE: &str = "timeout_brake";
-const WHEELBASE_M: &str = "wheelbase_m";
-const STEER_TIME_CONSTANT_S: &str = "steer_time_constant_s";
-const STEER_RATE_LIMIT_RADPS: &str = "steer_rate_limit_radps";
-const MAX_STEER_ANGLE_RAD: &str = "max_steer_angle_rad";
-const ACCEL_FEEDBACK_KI: &str = "accel_feedback_ki_per_s";
-const VELOCITY_GAIN: &str = "velocity_gain_per_s";
-const INITIAL_GEAR: &str = "initial_gear";
-const INITIAL_ENGAGE: &str = "initial_engage_state";
-const MAP_FRAME_ID: &str = "map_frame_id";
-const BASE_FRAME_ID: &str = "base_frame_id";
-const ROUTE: &str = "route";
-const LONGITUDINAL_STDDEV_M: &str = "longitudinal_stddev_m";
-const LATERAL_STDDEV_M: &str = "lateral_stddev_m";
-const YAW_STDDEV_RAD: &str = "yaw_stddev_rad";
-const SPEED_STDDEV_MPS: &str = "speed_stddev_mps";
-const ACCELERATION_STDDEV_MPS2: &str = "acceleration_stddev_mps2";
-
-fn input_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::String(s) if s == "control" || s == "actuation" => Ok(()),
-        other => Err(format!("must be `control` or `actuation`, got {other:?}")),
+node_parameters! {
+    /// The adapter's node parameters (the model's are declared beside them: the maps need them).
+    pub struct AutowareParams {
+        /// Autoware's command the adapter takes: `control` (control_cmd) or `actuation` (actuation_cmd).
+        input: String = "control", "", Range::OneOf(&["control", "actuation"]), Restart;
+        /// Answer each state only with the command stamped with its stamp (with the plant's lockstep).
+        lockstep: bool = false, "", Range::Any, Restart;
+        /// Plant time without a valid Autoware command after which the vehicle is stopped.
+        command_timeout_s: f64 = 0.5, "s", Range::POSITIVE, Runtime;
+        /// Brake pedal applied on a timeout or while disengaged (the accelerator is released).
+        timeout_brake: f64 = 0.3, "", Range::FRACTION, Runtime;
+        /// Wheelbase of the kinematic bicycle (the safari vehicle's is not published: assumed).
+        wheelbase_m: f64 = 2.8, "m", Range::POSITIVE, Runtime;
+        /// First-order lag of the tire angle behind its command (the planning simulator's default).
+        steer_time_constant_s: f64 = 0.27, "s", Range::NON_NEGATIVE, Runtime;
+        /// Fastest tire-angle change (the planning simulator's default).
+        steer_rate_limit_radps: f64 = 5.0, "rad/s", Range::POSITIVE, Runtime;
+        /// Largest tire angle either way.
+        max_steer_angle_rad: f64 = 0.7, "rad", Range::POSITIVE, Runtime;
+        /// Integral gain on the acceleration error the plant reports.
+        accel_feedback_ki_per_s: f64 = 1.0, "1/s", Range::NON_NEGATIVE, Runtime;
+        /// Target acceleration per m/s of velocity error when Control defines none.
+        velocity_gain_per_s: f64 = 1.0, "1/s", Range::NON_NEGATIVE, Runtime;
+        /// Gear at start: park, neutral or drive.
+        initial_gear: String = "park", "", Range::OneOf(&["park", "neutral", "drive"]), Restart;
+        /// Engaged at start (Autoware's commands apply).
+        initial_engage_state: bool = true, "", Range::Any, Restart;
+        /// frame_id of /tf and the kinematic state.
+        map_frame_id: String = "map", "", Range::Any, Restart;
+        /// child_frame_id of /tf and the kinematic state.
+        base_frame_id: String = "base_link", "", Range::Any, Restart;
+        /// Route CSV (distance_m, grade_pct), the plant's: z and pitch by distance; empty for none.
+        route: String = "", "", Range::Text(crate::ros::plant::route_check), Restart;
+        /// Declared pose standard deviation along the heading.
+        longitudinal_stddev_m: f64 = 0.05, "m", Range::NON_NEGATIVE, Restart;
+        /// Declared pose standard deviation across the heading (and vertical).
+        lateral_stddev_m: f64 = 0.01, "m", Range::NON_NEGATIVE, Restart;
+        /// Declared orientation standard deviation (each axis).
+        yaw_stddev_rad: f64 = 0.001, "rad", Range::NON_NEGATIVE, Restart;
+        /// Declared twist standard deviation.
+        speed_stddev_mps: f64 = 0.01, "m/s", Range::NON_NEGATIVE, Restart;
+        /// Declared acceleration standard deviation.
+        acceleration_stddev_mps2: f64 = 0.05, "m/s^2", Range::NON_NEGATIVE, Restart;
     }
 }
 
-fn gear_check(v: &ParameterValue) -> Result<(), String> {
-    match v {
-        ParameterValue::String(s) if Gear::parse(s).is_some() => Ok(()),
-        other => Err(format!(
-            "must be `park`, `neutral` or `drive`, got {other:?}"
-        )),
-    }
-}
+const STATE_IN: Topic<VehicleState> = plant_topics::STATE;
+const CONTROL_IN: Topic<Control> = Topic::new(topics::CONTROL_CMD);
+const ACTUATION_IN: Topic<ActuationCommandStamped> = Topic::new(topics::ACTUATION_CMD);
+const GEAR_IN: Topic<GearCommand> = Topic::new(topics::GEAR_CMD);
+const ENGAGE_IN: Topic<Engage> = Topic::new(topics::ENGAGE);
+const POSE_IN: Topic<PoseWithCovarianceStamped> = Topic::new(topics::INITIAL_POSE);
 
-/// The adapter's node parameters (the model's are declared beside them: the maps need them).
-pub fn parameters() -> Vec<NodeParam> {
-    use ParameterValue::{Boolean, Double, String as Str};
-    vec![
-        NodeParam::new(INPUT, Str("control".into())).check(input_check),
-        NodeParam::new(LOCKSTEP, Boolean(false)),
-        NodeParam::new(COMMAND_TIMEOUT_S, Double(0.5)).check(checks::positive),
-        NodeParam::new(TIMEOUT_BRAKE, Double(0.3)).check(checks::fraction),
-        // The safari vehicle's wheelbase is not published: a typical 4x4's, assumed.
-        NodeParam::new(WHEELBASE_M, Double(2.8)).check(checks::positive),
-        // Steering dynamics: the planning simulator's defaults.
-        NodeParam::new(STEER_TIME_CONSTANT_S, Double(0.27)).check(checks::non_negative),
-        NodeParam::new(STEER_RATE_LIMIT_RADPS, Double(5.0)).check(checks::positive),
-        NodeParam::new(MAX_STEER_ANGLE_RAD, Double(0.7)).check(checks::positive),
-        NodeParam::new(ACCEL_FEEDBACK_KI, Double(1.0)).check(checks::non_negative),
-        NodeParam::new(VELOCITY_GAIN, Double(1.0)).check(checks::non_negative),
-        NodeParam::new(INITIAL_GEAR, Str("park".into())).check(gear_check),
-        NodeParam::new(INITIAL_ENGAGE, Boolean(true)),
-        NodeParam::new(MAP_FRAME_ID, Str("map".into())),
-        NodeParam::new(BASE_FRAME_ID, Str("base_link".into())),
-        NodeParam::new(ROUTE, Str(String::new())).check(crate::ros::plant::route_check),
-        NodeParam::new(LONGITUDINAL_STDDEV_M, Double(0.05)).check(checks::non_negative),
-        NodeParam::new(LATERAL_STDDEV_M, Double(0.01)).check(checks::non_negative),
-        NodeParam::new(YAW_STDDEV_RAD, Double(0.001)).check(checks::non_negative),
-        NodeParam::new(SPEED_STDDEV_MPS, Double(0.01)).check(checks::non_negative),
-        NodeParam::new(ACCELERATION_STDDEV_MPS2, Double(0.05)).check(checks::non_negative),
-    ]
+/// The adapter executable: parameters, topics, an example.
+pub fn doc() -> NodeDoc {
+    let out = |name| TopicDoc::publishes(name, "");
+    NodeDoc {
+        name: NAME,
+        about: "ev_plant in the place of Autoware's planning simulator, in front of vehicle_plant",
+        params: AutowareParams::table(),
+        with_model: true,
+        topics: vec![
+            TopicDoc::subscribes(STATE_IN.graph(), ""),
+            TopicDoc::subscribes(CONTROL_IN.graph(), "input control"),
+            TopicDoc::subscribes(ACTUATION_IN.graph(), "input actuation"),
+            TopicDoc::subscribes(GEAR_IN.graph(), ""),
+            TopicDoc::subscribes(ENGAGE_IN.graph(), ""),
+            TopicDoc::subscribes(POSE_IN.graph(), ""),
+            out(Topic::<DriverCommand>::new(topics::PLANT_COMMAND).graph()),
+            out(Topic::<TfMessage>::new(topics::TF).graph()),
+            out(Topic::<Odometry>::new(topics::KINEMATIC_STATE).graph()),
+            out(Topic::<AccelWithCovarianceStamped>::new(topics::ACCELERATION).graph()),
+            out(Topic::<VelocityReport>::new(topics::VELOCITY_STATUS).graph()),
+            out(Topic::<SteeringReport>::new(topics::STEERING_STATUS).graph()),
+            out(Topic::<GearReport>::new(topics::GEAR_STATUS).graph()),
+            out(Topic::<ControlModeReport>::new(topics::CONTROL_MODE).graph()),
+            out(Topic::<ActuationStatusStamped>::new(topics::ACTUATION_STATUS).graph()),
+            out(Topic::<BatteryStatus>::new(topics::BATTERY_CHARGE).graph()),
+        ],
+        example: "autoware_interface --ros-args -p initial_gear:=drive",
+    }
 }
 
 /// Everything published for one state.
@@ -156,14 +172,14 @@ fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
 /// Publish what Autoware reads of the vehicle at `state`; returns how many publishes failed.
 fn publish_state(
     out: &Outputs,
-    params: &ParamHandle,
+    params: &AutowareParams,
     state: &VehicleState,
     kinematics: &Kinematics,
     adapter: &Adapter,
 ) -> usize {
     let stamp = state.header.stamp;
-    let map_frame = params.string(MAP_FRAME_ID);
-    let base_frame = params.string(BASE_FRAME_ID);
+    let map_frame = params.map_frame_id.clone();
+    let base_frame = params.base_frame_id.clone();
     let header = |frame: &str| Header {
         stamp,
         frame_id: frame.to_string(),
@@ -177,20 +193,20 @@ fn publish_state(
         z: q.k,
         w: q.w,
     };
-    let yaw_sd = params.f64(YAW_STDDEV_RAD);
+    let yaw_sd = params.yaw_stddev_rad;
     let body = lateral::diagonal_covariance(
         [
-            params.f64(LONGITUDINAL_STDDEV_M),
-            params.f64(LATERAL_STDDEV_M),
-            params.f64(LATERAL_STDDEV_M),
+            params.longitudinal_stddev_m,
+            params.lateral_stddev_m,
+            params.lateral_stddev_m,
         ],
         [yaw_sd, yaw_sd, yaw_sd],
     );
     let pose_covariance = lateral::to_row_major(&lateral::rotate_covariance(&body, &q));
-    let speed_sd = params.f64(SPEED_STDDEV_MPS);
+    let speed_sd = params.speed_stddev_mps;
     let twist_covariance =
         lateral::to_row_major(&lateral::diagonal_covariance([speed_sd; 3], [yaw_sd; 3]));
-    let accel_sd = params.f64(ACCELERATION_STDDEV_MPS2);
+    let accel_sd = params.acceleration_stddev_mps2;
     let accel_covariance =
         lateral::to_row_major(&lateral::diagonal_covariance([accel_sd; 3], [accel_sd; 3]));
     let speed = state.speed_mps;
@@ -312,42 +328,42 @@ fn grade_rad(model: &Params, route: Option<&Route>, distance_m: f64) -> f64 {
 
 pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let params = node.params.clone();
-    let lockstep = params.bool(LOCKSTEP);
-    let use_actuation = params.string(INPUT) == "actuation";
-    let route_name = params.string(ROUTE);
-    let route = if route_name.is_empty() {
+    let mut own: AutowareParams = params.node();
+    let lockstep = own.lockstep;
+    let use_actuation = own.input == "actuation";
+    let route = if own.route.is_empty() {
         None
     } else {
-        Some(Route::load(std::path::Path::new(&route_name))?)
+        Some(Route::load(std::path::Path::new(&own.route))?)
     };
-    let tuning = |p: &ParamHandle| Tuning {
-        command_timeout_ns: (p.f64(COMMAND_TIMEOUT_S) * 1e9).round() as u64,
-        timeout_brake: p.f64(TIMEOUT_BRAKE),
-        accel_feedback_ki_per_s: p.f64(ACCEL_FEEDBACK_KI),
-        velocity_gain_per_s: p.f64(VELOCITY_GAIN),
+    let tuning = |p: &AutowareParams| Tuning {
+        command_timeout_ns: (p.command_timeout_s * 1e9).round() as u64,
+        timeout_brake: p.timeout_brake,
+        accel_feedback_ki_per_s: p.accel_feedback_ki_per_s,
+        velocity_gain_per_s: p.velocity_gain_per_s,
     };
-    let steering = |p: &ParamHandle| SteeringParams {
-        wheelbase_m: p.f64(WHEELBASE_M),
-        time_constant_s: p.f64(STEER_TIME_CONSTANT_S),
-        rate_limit_radps: p.f64(STEER_RATE_LIMIT_RADPS),
-        max_angle_rad: p.f64(MAX_STEER_ANGLE_RAD),
+    let steering = |p: &AutowareParams| SteeringParams {
+        wheelbase_m: p.wheelbase_m,
+        time_constant_s: p.steer_time_constant_s,
+        rate_limit_radps: p.steer_rate_limit_radps,
+        max_angle_rad: p.max_steer_angle_rad,
     };
     let build_maps = |model: &Params| PedalMaps::compute(model, model.battery.soc_initial, None);
 
-    let states = node.subscription::<VehicleState>(plant_topics::STATE.name)?;
-    let controls = node.subscription::<Control>(topics::CONTROL_CMD)?;
-    let actuations = node.subscription::<ActuationCommandStamped>(topics::ACTUATION_CMD)?;
-    let gears = node.subscription::<GearCommand>(topics::GEAR_CMD)?;
-    let engages = node.subscription::<Engage>(topics::ENGAGE)?;
-    let poses = node.subscription::<PoseWithCovarianceStamped>(topics::INITIAL_POSE)?;
+    let states = node.subscription::<VehicleState>(STATE_IN.name)?;
+    let controls = node.subscription::<Control>(CONTROL_IN.name)?;
+    let actuations = node.subscription::<ActuationCommandStamped>(ACTUATION_IN.name)?;
+    let gears = node.subscription::<GearCommand>(GEAR_IN.name)?;
+    let engages = node.subscription::<Engage>(ENGAGE_IN.name)?;
+    let poses = node.subscription::<PoseWithCovarianceStamped>(POSE_IN.name)?;
     let commands = node.publisher::<DriverCommand>(topics::PLANT_COMMAND)?;
     let outputs = Outputs::new(&mut node)?;
 
     let mut model = params.model();
     let mut version = params.version();
     let mut maps = build_maps(&model)?;
-    let initial_gear = Gear::parse(&params.string(INITIAL_GEAR)).unwrap_or(Gear::Park);
-    let mut adapter = Adapter::new(tuning(&params), initial_gear, params.bool(INITIAL_ENGAGE));
+    let initial_gear = Gear::parse(&own.initial_gear).unwrap_or(Gear::Park);
+    let mut adapter = Adapter::new(tuning(&own), initial_gear, own.initial_engage_state);
     node.info(&format!(
         "{} from {}, gear {:?}, {}; feed-forward maps {} x {} up to {:.1} m/s",
         if use_actuation {
@@ -415,7 +431,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                     Answer::Ignore => continue,
                     Answer::Repeat(d) => {
                         // A republished state (lockstep start-up): the same outputs and answer.
-                        publishes_failed += publish_state(&outputs, &params, &state, &kinematics, &adapter) as u64;
+                        publishes_failed += publish_state(&outputs, &own, &state, &kinematics, &adapter) as u64;
                         commands_sent += u64::from(send(stamp_ns, &d));
                         continue;
                     }
@@ -426,13 +442,14 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                         version = params.version();
                         model = params.model();
                         maps = build_maps(&model)?;
-                        adapter.tuning = tuning(&params);
+                        own = params.node();
+                        adapter.tuning = tuning(&own);
                     }
                     if let Some((stamp0, distance0)) = previous {
                         let dt_s = ns_to_s(stamp_ns.saturating_sub(stamp0));
                         let command = adapter.last_steering_rad();
                         kinematics.step(
-                            &steering(&params),
+                            &steering(&own),
                             command,
                             state.distance_m - distance0,
                             grade_rad(&model, route.as_ref(), distance0),
@@ -445,7 +462,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                     previous = Some((stamp_ns, state.distance_m));
                     latest = Some(state.clone());
                 }
-                publishes_failed += publish_state(&outputs, &params, &state, &kinematics, &adapter) as u64;
+                publishes_failed += publish_state(&outputs, &own, &state, &kinematics, &adapter) as u64;
                 pending_stamp = Some(stamp_ns);
                 if !lockstep {
                     arrived = Some(stamp_ns);
@@ -527,7 +544,7 @@ fn accept(
     pending_stamp: Option<u64>,
     stamp_ns: u64,
     checked: (Option<super::control::Demand>, crate::ros::safety::Verdict),
-    what: &str,
+    what: &'static str,
     ignored_stamps: &mut u64,
 ) -> Option<u64> {
     let now_ns = latest.map_or(0, |s| s.header.stamp.to_ns());

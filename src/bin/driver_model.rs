@@ -1,9 +1,9 @@
-//! `driver_model`: see [`ev_plant::ros::driver`]. Usage: `driver_model [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
+//! `driver_model`: see [`ev_plant::ros::driver`]. Usage: `driver_model --help` (parameters, topics, an example) or `driver_model [--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO ...]`.
 
 use std::process::ExitCode;
 
 use ev_plant::ros::{driver, node};
 
 fn main() -> ExitCode {
-    node::main(driver::NAME, driver::parameters(), true, driver::run)
+    node::main(driver::doc(), driver::run)
 }

@@ -7,7 +7,9 @@
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
 //! - [`study`]: sweep grids, objectives and the evaluation of one grid point.
+//! - [`catalog`]: every parameter key with its unit and description.
 
+pub mod catalog;
 pub mod config;
 pub mod cycle;
 pub mod model;
