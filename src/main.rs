@@ -38,6 +38,8 @@ enum Command {
     Sweep(cli::sweep::SweepArgs),
     /// Write the plant as an FMI 2.0 Co-Simulation FMU (Simulink, OpenModelica, FMPy, …).
     Fmu(cli::fmu::FmuArgs),
+    /// Accelerator and brake maps in the CSV format of Autoware's raw_vehicle_cmd_converter.
+    AutowareMaps(cli::autoware_maps::AutowareMapsArgs),
 }
 
 /// `--dt -0.01` is a value to range-check, not an unknown option `-0`, in every subcommand.
@@ -76,6 +78,7 @@ fn main() -> ExitCode {
         Command::Perf(args) => cli::perf::run(&args),
         Command::Sweep(args) => cli::sweep::run(&args),
         Command::Fmu(args) => cli::fmu::run(&args),
+        Command::AutowareMaps(args) => cli::autoware_maps::run(&args),
         Command::Cycles => {
             cli::cycles::run();
             Ok(())

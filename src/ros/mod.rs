@@ -48,6 +48,7 @@ pub fn node_parameter_names() -> Vec<&'static str> {
         driver::DriverParams::table(),
         drive_cycle::DriveCycleParams::table(),
         operator::OperatorParams::table(),
+        crate::autoware::node::AutowareParams::table(),
         node::CommonParams::table(),
     ]
     .iter()

@@ -61,7 +61,7 @@ use super::stall::{StallParams, StallWatch};
 
 pub const NAME: &str = "vehicle_plant";
 
-fn route_check(path: &str) -> Result<(), String> {
+pub fn route_check(path: &str) -> Result<(), String> {
     Route::load(std::path::Path::new(path))
         .map(|_| ())
         .map_err(|e| e.to_string())

@@ -26,16 +26,37 @@ pub trait RosType {
     }
 }
 
+/// `impl RosType` (and, with the `ros2` feature, ros2-client's `Message`) for a message struct;
+/// exported so the root package's Autoware types are declared the same way.
+#[macro_export]
 macro_rules! ros_type {
     ($t:ty, $package:literal, $name:literal) => {
-        #[cfg(feature = "ros2")]
-        impl ros2_client::Message for $t {}
-        impl RosType for $t {
+        $crate::ros2_message!($t);
+        impl $crate::RosType for $t {
             const PACKAGE: &'static str = $package;
             const NAME: &'static str = $name;
         }
     };
 }
+
+// Chosen when this crate is built, so a caller's own features do not decide it.
+#[cfg(feature = "ros2")]
+#[doc(hidden)]
+#[macro_export]
+macro_rules! ros2_message {
+    ($t:ty) => {
+        impl $crate::__ros2_client::Message for $t {}
+    };
+}
+#[cfg(not(feature = "ros2"))]
+#[doc(hidden)]
+#[macro_export]
+macro_rules! ros2_message {
+    ($t:ty) => {};
+}
+#[cfg(feature = "ros2")]
+#[doc(hidden)]
+pub use ros2_client as __ros2_client;
 
 /// A message that must fill its payload exactly: bytes left over after the last field make the
 /// sample undecodable, as too few already do (CDR has no length of its own, so a payload of
