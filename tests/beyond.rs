@@ -131,8 +131,9 @@ fn sample_loss_map_loads_over_the_vehicle_and_closes_the_ledger() {
     let (_, s) = run_all(&p, &Cycle::built_in("wltc_class1").unwrap(), 0.01);
     let (_, constant) = run_all(&with(&[]), &Cycle::built_in("wltc_class1").unwrap(), 0.01);
     assert!(s.ledger_closure_error < 1e-10);
-    // The illustrative PM drive is better than the paper's 0.855 almost everywhere it runs.
-    assert!(s.wh_per_km < constant.wh_per_km);
+    // The illustrative PM drive loses more than Table 1's constant η_M·η_I = 0.97 × 0.98 at the
+    // part loads WLTC 1 asks for (README "Beyond the paper": 112.3 against 108.6 Wh/km).
+    assert!(s.wh_per_km > 1.02 * constant.wh_per_km);
 }
 
 #[test]

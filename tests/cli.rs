@@ -121,8 +121,9 @@ fn set_overrides_change_the_result() {
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         v["peak_motor_torque_nm"].as_f64().unwrap()
     };
-    // At 8:1 the same launch needs far less than the 180 N·m the 3.5:1 vehicle used.
-    assert!(json("8") < 0.8 * json("3.5"));
+    // At 8:1 the UDDS launches ask for 3.5/8 of what they ask at 3.5:1 (≈ 143 N·m of ≈ 328 with
+    // Table 1's 0.381 m wheel): the peak stays well below the 180 N·m the 3.5:1 motor saturates at.
+    assert!(json("8") < 0.9 * json("3.5"));
 }
 
 #[test]

@@ -131,7 +131,7 @@ fn time_graded_user_cycle_is_bit_identical_to_the_golden_run() {
 #[test]
 fn battery_power_limited_us06_is_bit_identical_to_the_golden_run() {
     // A weak pack (25 times the cell resistance): the battery power limit scales the torque
-    // down in about two thirds of the steps.
+    // down in about half of the steps.
     assert_golden(
         "us06_battery_limited",
         &["--cycle", "us06", "--set", "battery.cell_r0_ohm=0.25"],
