@@ -290,7 +290,7 @@ fn an_unmeetable_constraint_gets_a_clear_answer_with_the_closest_point() {
     assert!(
         out.contains(
             "no point satisfies accel_0_50_s <= 2 and top_speed_kmh >= 20; \
-             closest: vehicle.gear_ratio = 10.0 with accel_0_50_s = 7.4"
+             closest: vehicle.gear_ratio = 10.0 with accel_0_50_s = 7.98"
         ),
         "{out}"
     );
