@@ -54,12 +54,6 @@ impl Route {
         };
         let (header_line, header, columns, lines) = split_header(text).map_err(|e| err(None, e))?;
         let find = |name: &str| columns.iter().position(|c| *c == name);
-        refuse_unknown_columns(
-            &columns,
-            &["distance_m", "grade_pct", "elevation_m"],
-            header,
-        )
-        .map_err(|e| err(Some(header_line), e))?;
         let distance_col = find("distance_m").ok_or_else(|| {
             err(
                 Some(header_line),
@@ -82,6 +76,13 @@ impl Route {
                 ))
             }
         };
+        // After the required columns: a misspelt `grade_pct` is reported as missing, not unknown.
+        refuse_unknown_columns(
+            &columns,
+            &["distance_m", "grade_pct", "elevation_m"],
+            header,
+        )
+        .map_err(|e| err(Some(header_line), e))?;
 
         let mut distance_m: Vec<f64> = Vec::new();
         let mut grade_rad = Vec::new();
