@@ -249,7 +249,8 @@ mod tests {
             &UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::FRAC_PI_2),
         );
         assert!((turned[(0, 0)] - 0.01).abs() < 1e-12 && (turned[(1, 1)] - 1.0).abs() < 1e-12);
-        assert!((turned[(5, 5)] - 0.5).abs() < 1e-12);
+        // A standard deviation in, a variance out: 0.5².
+        assert!((turned[(5, 5)] - 0.25).abs() < 1e-12);
         let flat = to_row_major(&turned);
         assert_eq!(flat[7], turned[(1, 1)]);
     }

@@ -51,7 +51,7 @@ fn with_model(params: &Params, model: BatteryModel) -> Params {
 /// Every `TRACE_PERIOD_S`: is step `k` (1-based) on the sampling grid?
 fn sampled(k: u64, dt_s: f64) -> bool {
     let every = (TRACE_PERIOD_S / dt_s).round().max(1.0) as u64;
-    k % every == 0
+    k.is_multiple_of(every)
 }
 
 fn pulse(params: &Params, dt_s: f64) -> Trace {

@@ -82,7 +82,7 @@ impl Progress {
     pub fn step(&self, record: &Record) {
         // The state counts the steps already: no counter of our own to load and store each step.
         let n = record.state.step;
-        if n % STEPS_PER_CHECK == 0 {
+        if n.is_multiple_of(STEPS_PER_CHECK) {
             // Copies, not the record: what the step loop does not read it need not store.
             self.update(n, record.lap, record.outputs.soc, record.t_s);
         }

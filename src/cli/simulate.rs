@@ -448,7 +448,7 @@ impl OfflineBag {
 
     fn step(&mut self, params: &Params, r: &Record) -> Result<()> {
         let step = r.state.step;
-        if step % self.every != 0 {
+        if !step.is_multiple_of(self.every) {
             return Ok(());
         }
         let ctx = StepContext {

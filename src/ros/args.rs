@@ -173,7 +173,7 @@ impl RosArgs {
     pub fn remaps_for<'a>(&'a self, node_name: &'a str) -> impl Iterator<Item = &'a Remap> + 'a {
         self.remaps
             .iter()
-            .filter(move |r| r.node.as_deref().map_or(true, |n| n == node_name))
+            .filter(move |r| r.node.as_deref().is_none_or(|n| n == node_name))
     }
 }
 

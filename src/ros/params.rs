@@ -1120,7 +1120,7 @@ mod tests {
         // Model keys: their comment in params/safari.yaml, unit and source.
         let d = p.describe("vehicle.mass_kg");
         assert!(
-            d.description.contains("kg, paper (vehicle with driver)"),
+            d.description.contains("kg, Table 1 (vehicle weight)"),
             "{}",
             d.description
         );

@@ -666,7 +666,7 @@ impl Plant {
             // refuses the message at once instead of holding the step loop; say so once per
             // thousand refusals.
             let failed = u64::from(refused.0.count_ones());
-            if self.publishes_failed % 1000 == 0 {
+            if self.publishes_failed.is_multiple_of(1000) {
                 node.warn(&format!(
                     "publish refused ({e}): a reliable subscriber is not keeping up; \
                      {} messages refused so far",
@@ -980,7 +980,7 @@ async fn run_lockstep(
         if free_running {
             plant.step(node, None);
             plant.publish_watched(node, pubs)?;
-            if plant.ticks % 64 == 0 {
+            if plant.ticks.is_multiple_of(64) {
                 // Let the spinner (parameter services) and signals in.
                 tokio::select! {
                     biased;

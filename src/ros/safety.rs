@@ -207,7 +207,7 @@ impl Freshness {
     /// Has nothing valid arrived within `timeout_ns`?
     pub fn timed_out(&self, now_ns: u64, timeout_ns: u64) -> bool {
         self.last_ns
-            .map_or(true, |last| now_ns.saturating_sub(last) > timeout_ns)
+            .is_none_or(|last| now_ns.saturating_sub(last) > timeout_ns)
     }
 
     /// [`Self::timed_out`], and the change of health when there is one. Before the first valid

@@ -180,7 +180,8 @@ def test_sweep_runs_on_a_dask_local_cluster_of_processes(tmp_path):
 
 
 def test_parameter_errors_name_the_key_and_the_reason_as_the_cli_does(bins):
-    cases = [("vehicle.gear_rati", "8"), ("vehicle.mass_kg", "-5"), ("battery.cells_series", "7")]
+    # cells_series=7 is a valid derived override (cells_total follows); 0 cells is not.
+    cases = [("vehicle.gear_rati", "8"), ("vehicle.mass_kg", "-5"), ("battery.cells_series", "0")]
     for key, value in cases:
         run = cli(bins, "simulate", "--set", f"{key}={value}", "-q", check=False)
         assert run.returncode != 0

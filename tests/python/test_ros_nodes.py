@@ -512,7 +512,7 @@ def test_every_parameter_is_described_to_rclpy(bins, spawn, probe):
     assert substeps.type == ParameterType.PARAMETER_INTEGER and substeps.integer_range[0].from_value == 1
     assert "`command`, `reference`" in by_name["input_mode"].additional_constraints
     mass = by_name["vehicle.mass_kg"]
-    assert "kg, paper" in mass.description and not mass.read_only, mass.description
+    assert "kg, Table 1" in mass.description and not mass.read_only, mass.description
     cycle_client = param_client(probe, "/drive_cycle")
     d = probe.call(cycle_client.describe_parameters(["rate_hz", "cycle"]), what="describe").descriptors
     assert d[0].description.startswith("References published per second") and d[0].read_only
