@@ -1,8 +1,8 @@
 //! ev_plant: a converted electric vehicle as a simulated plant — the forward-approach model of
 //! a converted safari vehicle (its paper; `docs/`), an offline simulator, and ROS 2 nodes around it.
 //!
-//! - [`model`], [`cycle`], [`route`], [`sim`], [`config`]: the ROS-free core, from the `ev_model`
-//!   crate (re-exported here).
+//! - [`model`], [`cycle`], [`route`], [`stepper`], [`sim`], [`config`]: the ROS-free core, from
+//!   the `ev_model` crate (re-exported here).
 //! - [`bag`]: rosbag2 bags (MCAP) written and read natively.
 //! - [`study`]: parameter sweeps over the simulator, objectives, shards and plots.
 //! - [`ros`]: the ROS 2 nodes (`vehicle_plant`, `driver_model`, `drive_cycle`).
@@ -24,4 +24,4 @@ pub mod trace;
 // Complete-or-absent output files, from the bag crate that writes its metadata that way.
 pub use ev_bag::output;
 // The ROS-free core, re-exported so `ev_plant::model` and friends keep their paths.
-pub use ev_model::{config, cycle, model, route, sim};
+pub use ev_model::{config, cycle, model, route, sim, stepper};

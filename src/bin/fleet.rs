@@ -27,7 +27,7 @@ use ros2_client::{Context, Name, NodeName, NodeOptions, Publisher};
 
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
-use ev_plant::model::{self, Caches, Inputs, Outputs, Params, State};
+use ev_plant::model::{Outputs, Params};
 use ev_plant::ros::args::RosEnv;
 use ev_plant::ros::clock::{set_realtime_priority, CycleClock, Ticker};
 use ev_plant::ros::msgs::{BatteryState, Float64, Odometry, RosType, VehicleState};
@@ -39,7 +39,8 @@ use ev_plant::ros::plant_topics::{
 };
 use ev_plant::ros::report::{self, Frames, Scalars, StepContext};
 use ev_plant::ros::{context, plant};
-use ev_plant::sim::{step_ns, Driver};
+use ev_plant::sim::step_ns;
+use ev_plant::stepper::{Command, Stepper};
 
 #[derive(Parser)]
 #[command(about = "N vehicle plants in one process, one ROS 2 node per car in /car_k")]
@@ -124,10 +125,8 @@ struct CarPublishers {
 
 struct Car {
     pubs: CarPublishers,
-    state: State,
-    caches: Caches,
+    stepper: Stepper,
     last: Outputs,
-    driver: Driver,
     cycle: CycleClock,
     offset_ns: u64,
     /// Messages that could not be published (counted, not fatal).
@@ -193,6 +192,8 @@ fn create_node(
         .map_err(|e| anyhow!("cannot create node {namespace}/{name}: {e:?}"))
 }
 
+// The car's publishers and its stepping (parameters, cycle, offset, step) in one place.
+#[allow(clippy::too_many_arguments)]
 fn create_car(
     node: &mut ros2_client::Node,
     k: usize,
@@ -201,6 +202,7 @@ fn create_car(
     cycle: &Cycle,
     offset_ns: u64,
     params: &Params,
+    dt_s: f64,
 ) -> anyhow::Result<Car> {
     let namespace = format!("/car_{k}");
     let has = |t: &str| topics.iter().any(|x| x == t);
@@ -225,14 +227,12 @@ fn create_car(
                 .push((publisher(node, &namespace, topic, profile)?, value));
         }
     }
-    let state = State::new(params);
-    let last = report::outputs_at_rest(params, &state);
+    let stepper = Stepper::new(params, dt_s, 1);
+    let last = report::outputs_at_rest(params, &stepper.state);
     Ok(Car {
         pubs,
-        state,
-        caches: Caches::default(),
+        stepper,
         last,
-        driver: Driver::default(),
         cycle: CycleClock::new(cycle.clone(), true),
         offset_ns,
         publish_errors: 0,
@@ -241,27 +241,23 @@ fn create_car(
 
 impl Car {
     /// One step at `t_ns` after the fleet's start, in reference mode (the PD driver inside).
-    fn step(&mut self, params: &Params, t_ns: u64, dt_s: f64) -> StepContext {
+    fn step(&mut self, params: &Params, t_ns: u64) -> StepContext {
         let (reference, grade_rad) = self.cycle.sample(t_ns + self.offset_ns);
-        let pedals = self
-            .driver
-            .command(params, reference, self.state.speed_mps, dt_s);
-        let inputs = Inputs {
-            accelerator: pedals.accelerator,
-            brake: pedals.brake,
-            grade_rad,
+        let command = Command::Reference {
+            speed_mps: reference,
         };
-        self.last = model::step(params, &mut self.state, &mut self.caches, &inputs, dt_s);
+        let stepped = self.stepper.step(params, command, grade_rad, None);
+        self.last = stepped.outputs;
         StepContext {
             reference_mps: reference,
-            pedals,
+            pedals: stepped.pedals,
             ..StepContext::default()
         }
     }
 
     /// Publish the state after the last step; returns the number of messages sent.
     fn publish(&mut self, params: &Params, ctx: &StepContext, frames: &Frames) -> u64 {
-        let (s, o) = (&self.state, &self.last);
+        let (s, o) = (&self.stepper.state, &self.last);
         let mut sent = 0;
         let mut count = |ok: bool| {
             if ok {
@@ -415,6 +411,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
             ev_plant::sim::MAX_DT_S
         ));
     }
+    let dt_s = 1.0 / args.rate_hz;
     let params = config::load(args.params.as_deref(), plant::NAME, &args.overrides)?;
     let cycle = Cycle::load(&args.cycle)?;
     let topics = wanted(&args.topics)?;
@@ -444,7 +441,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
                 nodes.push(create_node(&context, &format!("/car_{k}"), plant::NAME)?);
             }
             let node = nodes.last_mut().expect("a node");
-            create_car(node, k, &topics, &profile, &cycle, offset, &params)
+            create_car(node, k, &topics, &profile, &cycle, offset, &params, dt_s)
         })();
         cars.push(car.map_err(|e| {
             let hint = if format!("{e:?}").contains("Too many open files") {
@@ -474,7 +471,6 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         if env.localhost_only { ", loopback only" } else { "" }
     );
 
-    let dt_s = 1.0 / args.rate_hz;
     let tick_ns = step_ns(dt_s);
     // The plant's defaults (frame_id, child_frame_id, battery_frame_id).
     let frames = default_frames();
@@ -556,7 +552,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
                 .map(|car| {
                     let mut ctx = StepContext::default();
                     for k in done..due {
-                        ctx = car.step(&params, k * tick_ns, dt_s);
+                        ctx = car.step(&params, k * tick_ns);
                     }
                     ctx.stamp_ns = stamp_ns;
                     car.publish(&params, &ctx, &frames)
@@ -643,7 +639,7 @@ async fn run(args: Args) -> anyhow::Result<Summary> {
         publish_errors: cars.iter().map(|c| c.publish_errors).sum(),
         rss_mib,
         peak_rss_mib,
-        wh_per_km_car_0: cars[0].state.consumption_wh_per_km(),
+        wh_per_km_car_0: cars[0].stepper.state.consumption_wh_per_km(),
     })
 }
 

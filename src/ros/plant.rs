@@ -36,9 +36,10 @@ use ros2_client::{MessageInfo, Publisher, Subscription};
 use serde::Serialize;
 
 use crate::cycle::Cycle;
-use crate::model::{self, Caches, Inputs, Outputs, Params, Pedals, State};
-use crate::route::{Route, RouteCursor};
-use crate::sim::{ns_to_s, step_ns, Driver};
+use crate::model::{Outputs, Params, Pedals};
+use crate::route::Route;
+use crate::sim::{ns_to_s, step_ns};
+use crate::stepper::{Command, Stepper};
 
 use super::clock::{
     set_realtime_priority, system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker,
@@ -345,20 +346,16 @@ struct Plant {
     params: ParamHandle,
     model: Arc<Params>,
     version: u64,
-    state: State,
-    caches: Caches,
+    /// State, caches, driver and route cursor, stepped `substeps` model steps per tick.
+    stepper: Stepper,
     last: Outputs,
-    driver: Driver,
     gate: CommandGate,
     reference: ReferenceInput,
     cycle: Option<CycleClock>,
     /// Grade by distance driven (added to the cycle's and the road's), as `simulate --route`.
-    route: Option<(Route, RouteCursor)>,
+    route: Option<Route>,
     mode: Mode,
     lockstep: bool,
-    tick_dt_s: f64,
-    model_dt_s: f64,
-    substeps: u32,
     tick_ns: u64,
     /// Stamp of tick 0 [ns]: the system time at start, the first `/clock`, or 0 in lockstep.
     origin_ns: u64,
@@ -415,33 +412,25 @@ impl Plant {
         let route = if own.route.is_empty() {
             None
         } else {
-            Some((
-                Route::load(std::path::Path::new(&own.route))?,
-                RouteCursor::default(),
-            ))
+            Some(Route::load(std::path::Path::new(&own.route))?)
         };
         let end_s = own.end_time_s;
-        let state = State::new(&model);
-        let last = report::outputs_at_rest(&model, &state);
-        let soc_start = state.battery.soc;
+        let stepper = Stepper::new(&model, tick_dt_s, substeps);
+        let last = report::outputs_at_rest(&model, &stepper.state);
+        let soc_start = stepper.state.battery.soc;
         let mut plant = Self {
             node_name: format!("{}/{}", node.namespace.trim_end_matches('/'), node.name),
             params: p.clone(),
             model,
             version: p.version(),
-            state,
-            caches: Caches::default(),
+            stepper,
             last,
-            driver: Driver::default(),
             gate: CommandGate::default(),
             reference: ReferenceInput::default(),
             cycle,
             route,
             mode,
             lockstep: own.lockstep,
-            tick_dt_s,
-            model_dt_s,
-            substeps,
             tick_ns: step_ns(tick_dt_s),
             origin_ns: 0,
             ticks: 0,
@@ -486,10 +475,11 @@ impl Plant {
         if version != self.version {
             self.version = version;
             self.model = self.params.model();
+            self.stepper.prepare(&self.model);
             self.read_runtime_params();
             node.info(&format!(
                 "parameters changed; in effect from step {}",
-                self.state.step
+                self.stepper.state.step
             ));
         }
     }
@@ -540,15 +530,11 @@ impl Plant {
         self.refresh_params(node);
         let t_ns = self.elapsed_ns();
         let now_ns = self.stamp_ns();
-        let (reference, mut grade_rad) = self.reference_at(t_ns);
-        if let Some((route, cursor)) = &mut self.route {
-            // Where the vehicle is, not when: the step starts at this distance.
-            grade_rad += route.grade_rad_at(self.state.distance_m, cursor);
-        }
-        let (pedals, timed_out) = match (self.mode, lockstep_command) {
+        let (reference, grade_rad) = self.reference_at(t_ns);
+        let (command, timed_out) = match (self.mode, lockstep_command) {
             (Mode::Command, Some(command)) => match command {
-                Some(p) => (p, false),
-                None => (self.timeout_pedals(), true),
+                Some(p) => (Command::Pedals(p), false),
+                None => (Command::Pedals(self.timeout_pedals()), true),
             },
             (Mode::Command, None) => {
                 let (p, timed_out, line) =
@@ -559,41 +545,33 @@ impl Plant {
                     Some((false, line)) => node.info(&line),
                     None => {}
                 }
-                (p, timed_out)
+                (Command::Pedals(p), timed_out)
             }
             (Mode::Reference, _) => {
                 let stale = self.cycle.is_none()
                     && !self.lockstep
                     && self.reference.fresh.timed_out(now_ns, self.timeout_ns);
                 match reference {
-                    Some(v) if !stale => (
-                        self.driver
-                            .command(&self.model, v, self.state.speed_mps, self.tick_dt_s),
-                        false,
-                    ),
-                    _ => (self.timeout_pedals(), true),
+                    Some(v) if !stale => (Command::Reference { speed_mps: v }, false),
+                    _ => (Command::Pedals(self.timeout_pedals()), true),
                 }
             }
         };
-        let inputs = Inputs {
-            accelerator: pedals.accelerator,
-            brake: pedals.brake,
-            grade_rad,
-        };
         let end_ns = t_ns + self.tick_ns;
-        for _ in 0..self.substeps {
-            self.last = model::step(
-                &self.model,
-                &mut self.state,
-                &mut self.caches,
-                &inputs,
-                self.model_dt_s,
-            );
-            self.limit_log
-                .update(end_ns, &self.model, &self.last, |level, line| {
-                    node.log(level, line)
-                });
-        }
+        let stepped = self.stepper.step_each(
+            &self.model,
+            command,
+            grade_rad,
+            self.route.as_ref(),
+            |outputs, _| {
+                self.limit_log
+                    .update(end_ns, &self.model, outputs, |level, line| {
+                        node.log(level, line)
+                    })
+            },
+        );
+        self.last = stepped.outputs;
+        let pedals = stepped.pedals;
         self.ticks += 1;
         let now = Instant::now();
         self.stepping = Some((self.stepping.map_or(now, |(first, _)| first), now));
@@ -613,7 +591,7 @@ impl Plant {
     fn publish(&mut self, node: &RosNode, pubs: &Publishers) -> Refused {
         self.states_published += 1;
         let stamp = self.ctx.stamp_ns;
-        let (m, s, o) = (&*self.model, &self.state, &self.last);
+        let (m, s, o) = (&*self.model, &self.stepper.state, &self.last);
         let mut refused = Refused::default();
         let mut first_error = None;
         let mut count = |topic: &str, result: Result<(), Cow<'static, str>>| {
@@ -767,15 +745,15 @@ impl Plant {
                 .as_ref()
                 .map(|c| c.cycle.name.clone())
                 .unwrap_or_default(),
-            dt_s: self.model_dt_s,
-            steps: self.state.step,
+            dt_s: self.stepper.model_dt_s(),
+            steps: self.stepper.state.step,
             sim_time_s: ns_to_s(self.elapsed_ns()),
-            distance_km: self.state.distance_m / 1000.0,
-            energy_wh: self.state.ledger.battery_wh(),
-            wh_per_km: self.state.consumption_wh_per_km(),
-            range_km: self.state.range_estimate(&self.model),
+            distance_km: self.stepper.state.distance_m / 1000.0,
+            energy_wh: self.stepper.state.ledger.battery_wh(),
+            wh_per_km: self.stepper.state.consumption_wh_per_km(),
+            range_km: self.stepper.state.range_estimate(&self.model),
             soc_start: self.soc_start,
-            soc_end: self.state.battery.soc,
+            soc_end: self.stepper.state.battery.soc,
             rejected_commands: self.gate.bad.rejected,
             clamped_commands: self.gate.bad.clamped,
             lockstep_stale_commands: self.lockstep_gate.stale,
@@ -902,9 +880,13 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         } else {
             "reference"
         },
-        1.0 / plant.tick_dt_s,
-        plant.substeps,
-        if plant.substeps == 1 { "" } else { "s" },
+        1.0 / plant.stepper.tick_dt_s(),
+        plant.stepper.substeps(),
+        if plant.stepper.substeps() == 1 {
+            ""
+        } else {
+            "s"
+        },
         plant
             .cycle
             .as_ref()

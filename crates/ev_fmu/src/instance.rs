@@ -2,8 +2,9 @@
 //! entry points (`ffi`) only translate pointers into calls of these methods.
 
 use ev_model::config;
-use ev_model::model::{self, driver, Caches, DriverState, Inputs, Limits, Outputs, Params, State};
+use ev_model::model::{Limits, Outputs, Params, Pedals};
 use ev_model::sim::{step_ns, MAX_DT_S};
+use ev_model::stepper::{Command, Stepper};
 use serde_yaml::Value;
 
 use crate::description::NODE_NAME;
@@ -30,16 +31,13 @@ pub struct Core {
     /// The model parameters as set (validated into `params` when they are used).
     tree: Value,
     params: Params,
-    prepared: model::Prepared,
-    pedal_scales: model::PedalScales,
-    driver_gain: f64,
+    /// The `dt_s` variable as set; the stepper takes it when initialization ends.
     dt_s: f64,
     dt_ns: i64,
     reference_mode: bool,
     inputs: [f64; 4],
-    state: State,
-    caches: Caches,
-    driver: DriverState,
+    /// State, caches, driver memory and the per-run constants of `params` and `dt_s`.
+    stepper: Stepper,
     last: Outputs,
     start_ns: i64,
     /// Time since the start [ns], counted as the offline runner counts it.
@@ -51,16 +49,11 @@ impl Core {
         let tree = serde_yaml::to_value(&params).expect("parameters serialize");
         let mut core = Self {
             tree,
-            prepared: model::Prepared::new(&params, crate::variables::DEFAULT_STEP_S),
-            pedal_scales: params.pedal_scales(),
-            driver_gain: 0.0,
             dt_s: crate::variables::DEFAULT_STEP_S,
             dt_ns: step_ns(crate::variables::DEFAULT_STEP_S) as i64,
             reference_mode: false,
             inputs: [0.0; 4],
-            state: State::new(&params),
-            caches: Caches::default(),
-            driver: DriverState::default(),
+            stepper: Stepper::new(&params, crate::variables::DEFAULT_STEP_S, 1),
             last: Outputs::default(),
             start_ns: 0,
             elapsed_ns: 0,
@@ -70,57 +63,36 @@ impl Core {
         core
     }
 
-    /// The per-run constants of `params` and `dt_s`, as the offline runner computes them.
-    fn prepare(&mut self) {
-        self.prepared = model::Prepared::new(&self.params, self.dt_s);
-        self.pedal_scales = self.params.pedal_scales();
-        self.driver_gain =
-            model::low_pass_gain(self.dt_s, self.params.driver.derivative_filter_tau_s);
-    }
-
     /// Outputs of a plant at rest before its first step: SOC, rest voltage, SOC limits.
     fn rest_outputs(&mut self) {
         let b = &self.params.battery;
+        let state = &self.stepper.state;
         let mut out = Outputs {
-            soc: self.state.battery.soc,
-            limits: Limits::at_soc(self.state.battery.soc, b),
+            soc: state.battery.soc,
+            limits: Limits::at_soc(state.battery.soc, b),
             ..Outputs::default()
         };
         out.battery.pack_voltage_v =
-            self.state.cell_rest_voltage_v(&self.params) * f64::from(b.cells_series);
+            state.cell_rest_voltage_v(&self.params) * f64::from(b.cells_series);
         self.last = out;
     }
 
     fn step_once(&mut self) {
-        let inputs = if self.reference_mode {
-            let pedals = driver::command(
-                &self.params.driver,
-                &self.pedal_scales,
-                &mut self.driver,
-                self.inputs[INPUT_REFERENCE],
-                self.state.speed_mps,
-                self.dt_s,
-                self.driver_gain,
-            );
-            Inputs {
-                accelerator: pedals.accelerator,
-                brake: pedals.brake,
-                grade_rad: self.inputs[INPUT_GRADE],
+        let command = if self.reference_mode {
+            Command::Reference {
+                speed_mps: self.inputs[INPUT_REFERENCE],
             }
         } else {
-            Inputs {
+            Command::Pedals(Pedals {
                 accelerator: self.inputs[INPUT_ACCELERATOR],
                 brake: self.inputs[INPUT_BRAKE],
-                grade_rad: self.inputs[INPUT_GRADE],
-            }
+            })
         };
-        self.last = model::step_prepared(
-            &self.params,
-            &self.prepared,
-            &mut self.state,
-            &mut self.caches,
-            &inputs,
-        );
+        let grade_rad = self.inputs[INPUT_GRADE];
+        self.last = self
+            .stepper
+            .step(&self.params, command, grade_rad, None)
+            .outputs;
     }
 }
 
@@ -227,10 +199,7 @@ impl Instance {
             c.params = validated(&c.tree)?;
             self.dirty = false;
         }
-        c.prepare();
-        c.state = State::new(&c.params);
-        c.caches = Caches::default();
-        c.driver = DriverState::default();
+        c.stepper = Stepper::new(&c.params, c.dt_s, 1);
         c.elapsed_ns = 0;
         c.rest_outputs();
         self.mode = Mode::Stepping;
@@ -267,7 +236,7 @@ impl Instance {
             Role::Input(i) => c.inputs[*i],
             Role::Output(i) => (OUTPUTS[*i].read)(&Sample {
                 outputs: &c.last,
-                state: &c.state,
+                state: &c.stepper.state,
             }),
             Role::Step => c.dt_s,
             Role::Model { key, index, .. } => slot_ref(&c.tree, key, *index)
@@ -350,7 +319,7 @@ impl Instance {
         if self.mode == Mode::Stepping {
             let params = validated(&tree)?;
             self.core.params = params;
-            self.core.prepare();
+            self.core.stepper.prepare(&self.core.params);
         } else {
             self.dirty = true;
         }
@@ -482,6 +451,7 @@ fn validated(tree: &Value) -> Result<Params, Refusal> {
 mod tests {
     use super::*;
     use crate::description::params_file;
+    use ev_model::model::{self, Caches, Inputs, State};
 
     fn instance() -> Instance {
         let params = config::load(None, NODE_NAME, &[]).unwrap();

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::route::{Route, RouteCursor};
+use crate::route::Route;
 pub use crate::table::{
     data_lines, fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError,
 };
@@ -274,14 +274,6 @@ impl Cycle {
     pub fn with_route(mut self, route: Route) -> Cycle {
         self.route = Some(route);
         self
-    }
-
-    /// The route's grade at a distance driven [rad], 0 without a route. For a plant that has the
-    /// state's distance; the runner uses a [`RouteCursor`].
-    pub fn route_grade_rad(&self, distance_m: f64, cursor: &mut RouteCursor) -> f64 {
-        self.route
-            .as_ref()
-            .map_or(0.0, |r| r.grade_rad_at(distance_m, cursor))
     }
 
     pub fn start_s(&self) -> f64 {

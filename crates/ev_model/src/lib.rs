@@ -4,6 +4,7 @@
 //! - [`model`]: the physics, one file per component, stepped with an explicit `dt`.
 //! - [`cycle`]: drive cycles, built in and from CSV text.
 //! - [`route`]: grade along the road, by distance driven.
+//! - [`stepper`]: the stepping sequence every loop shares (driver → inputs → step).
 //! - [`sim`]: runs the model along a cycle with the driver and summarizes the run.
 //! - [`table`]: the CSV format and error that cycles and routes share.
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
@@ -16,5 +17,6 @@ pub mod cycle;
 pub mod model;
 pub mod route;
 pub mod sim;
+pub mod stepper;
 pub mod study;
 pub mod table;

@@ -8,8 +8,8 @@ use serde::Serialize;
 
 use crate::cycle::{Cycle, CycleCursor};
 use crate::model::performance::PerformanceSummary;
-use crate::model::{self, driver, DriverState, GainCache, Inputs, Outputs, Params, Pedals, State};
-use crate::route::RouteCursor;
+use crate::model::{self, driver, DriverState, GainCache, Outputs, Params, Pedals, State};
+use crate::stepper::{Command, Stepped, Stepper};
 
 /// How to run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -416,28 +416,21 @@ pub fn drive_with(
     if !(dt > 0.0 && dt <= MAX_DT_S) {
         return Err(RunError::BadStep(dt.to_string()));
     }
-    let mut state = State::new(params);
-    let mut caches = model::Caches::default();
-    let mut driver_state = DriverState::default();
+    let mut stepper = Stepper::new(params, dt, 1);
     let mut cursor = CycleCursor::default();
-    let mut route_cursor = RouteCursor::default();
     let mut tally = Tally::new();
     let t0 = cycle.start_s();
     let duration = cycle.duration_s();
     let dt_ns = step_ns(dt);
     let duration_ns = (duration * 1e9).round() as u64;
     let steps_per_lap = duration_ns.div_ceil(dt_ns);
-    // Per-run constants, computed here once rather than checked in caches every step (the same
-    // values `Driver::command` and `model::step` would use).
-    let prepared = model::Prepared::new(params, dt);
-    let pedal_scales = params.pedal_scales();
-    let driver_gain = model::low_pass_gain(dt, params.driver.derivative_filter_tau_s);
     // Step times are converted from signed nanoseconds (see `ns_to_s_signed`); a lap of 2⁶³ ns
     // (292 years) is not a cycle.
     assert!(
         i64::try_from(duration_ns).is_ok(),
         "cycle longer than 292 years"
     );
+    let route = cycle.route.as_ref();
     let mut lap = 0u32;
     let mut emptied = false;
     let mut sim_time_s = 0.0;
@@ -445,26 +438,16 @@ pub fn drive_with(
     'laps: loop {
         let (mut reference, mut grade) = cursor.sample(cycle, t0);
         for k in 0..steps_per_lap {
-            let pedals = driver::command(
-                &params.driver,
-                &pedal_scales,
-                &mut driver_state,
-                reference,
-                state.speed_mps,
-                dt,
-                driver_gain,
+            let distance_before = stepper.state.distance_m;
+            let Stepped { pedals, outputs } = stepper.step(
+                params,
+                Command::Reference {
+                    speed_mps: reference,
+                },
+                grade,
+                route,
             );
-            let distance_before = state.distance_m;
-            if cycle.route.is_some() {
-                // Where the vehicle is, not when: the step starts at this distance.
-                grade += cycle.route_grade_rad(state.distance_m, &mut route_cursor);
-            }
-            let inputs = Inputs {
-                accelerator: pedals.accelerator,
-                brake: pedals.brake,
-                grade_rad: grade,
-            };
-            let outputs = model::step_prepared(params, &prepared, &mut state, &mut caches, &inputs);
+            let state = &stepper.state;
             let lap_ns = ((k + 1) * dt_ns).min(duration_ns);
             // lap_ns ≤ duration_ns fits an i64 (checked above).
             let t_lap = t0 + ns_to_s_signed(lap_ns as i64);
@@ -485,7 +468,7 @@ pub fn drive_with(
                 reference_mps: reference,
                 pedals,
                 outputs: &outputs,
-                state: &state,
+                state,
             });
             if flow.is_break() {
                 return Err(RunError::Stopped(state.step));
@@ -509,7 +492,7 @@ pub fn drive_with(
     }
 
     Ok(Drive {
-        state,
+        state: stepper.state,
         tally,
         dt_s: dt,
         laps: lap,

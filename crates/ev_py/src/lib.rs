@@ -14,9 +14,10 @@ use std::time::Instant;
 use ev_model::config::{self, ConfigError};
 use ev_model::cycle::{Cycle as ModelCycle, CycleError};
 use ev_model::model::performance::PerformanceSummary;
-use ev_model::model::{self, Caches, Inputs, Pedals, Prepared, State};
+use ev_model::model::{self, Caches, Pedals, State};
 use ev_model::route::Route;
 use ev_model::sim::{self, Record, RunError, RunOptions, STEP_COLUMNS};
+use ev_model::stepper::{Command, Stepped, Stepper};
 use ev_model::study::objective::Point;
 use ev_model::study::sweep::{self, ParamsText, SweepOutput, SweepSpec};
 use pyo3::create_exception;
@@ -619,14 +620,11 @@ impl Step {
     }
 }
 
-/// The plant for co-simulation: `model::step` at a fixed `dt`, the pedals from the caller.
+/// The plant for co-simulation: the model stepped at a fixed `dt`, the pedals from the caller.
 #[pyclass(module = "ev_plant._model", subclass)]
 pub struct Plant {
     params: model::Params,
-    prepared: Prepared,
-    state: State,
-    caches: Caches,
-    dt_s: f64,
+    stepper: Stepper,
     dt_ns: u64,
 }
 
@@ -638,20 +636,11 @@ impl Plant {
         brake: f64,
         grade_rad: f64,
     ) -> [f64; STEP_COLUMNS.len()] {
-        let inputs = Inputs {
-            accelerator,
-            brake,
-            grade_rad,
-        };
-        let outputs = model::step_prepared(
-            &self.params,
-            &self.prepared,
-            &mut self.state,
-            &mut self.caches,
-            &inputs,
-        );
+        let command = Command::Pedals(Pedals { accelerator, brake });
+        let Stepped { outputs, .. } = self.stepper.step(&self.params, command, grade_rad, None);
+        let state = &self.stepper.state;
         Record {
-            t_s: sim::ns_to_s(self.state.step * self.dt_ns),
+            t_s: sim::ns_to_s(state.step * self.dt_ns),
             lap: 0,
             reference_mps: f64::NAN,
             pedals: Pedals {
@@ -659,7 +648,7 @@ impl Plant {
                 brake: outputs.brake,
             },
             outputs: &outputs,
-            state: &self.state,
+            state,
         }
         .values()
     }
@@ -690,11 +679,8 @@ impl Plant {
         }
         let params = params.params.clone();
         Ok(Self {
-            prepared: Prepared::new(&params, dt_s),
-            state: State::new(&params),
-            caches: Caches::default(),
+            stepper: Stepper::new(&params, dt_s, 1),
             params,
-            dt_s,
             dt_ns: sim::step_ns(dt_s),
         })
     }
@@ -771,43 +757,42 @@ impl Plant {
     #[getter]
     fn get_state(&self) -> PlantState {
         PlantState {
-            state: self.state.clone(),
-            caches: self.caches,
-            dt_s: self.dt_s,
+            state: self.stepper.state.clone(),
+            caches: self.stepper.caches,
+            dt_s: self.stepper.tick_dt_s(),
         }
     }
 
     #[setter]
     fn set_state(&mut self, state: &PlantState) {
-        self.state = state.state.clone();
-        self.caches = state.caches;
+        self.stepper.state = state.state.clone();
+        self.stepper.caches = state.caches;
     }
 
     /// Back to rest, battery at `battery.soc_initial`.
     fn reset(&mut self) {
-        self.state = State::new(&self.params);
-        self.caches = Caches::default();
+        self.stepper.reset(&self.params);
     }
 
     #[getter]
     fn dt_s(&self) -> f64 {
-        self.dt_s
+        self.stepper.tick_dt_s()
     }
 
     /// Simulated time [s]: steps × dt (in whole nanoseconds, as the runner counts it).
     #[getter]
     fn t_s(&self) -> f64 {
-        sim::ns_to_s(self.state.step * self.dt_ns)
+        sim::ns_to_s(self.stepper.state.step * self.dt_ns)
     }
 
     #[getter]
     fn speed_mps(&self) -> f64 {
-        self.state.speed_mps
+        self.stepper.state.speed_mps
     }
 
     #[getter]
     fn soc(&self) -> f64 {
-        self.state.battery.soc
+        self.stepper.state.battery.soc
     }
 }
 
