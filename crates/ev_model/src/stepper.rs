@@ -107,6 +107,18 @@ impl Stepper {
         self.constants.prepared.dt_s
     }
 
+    /// One more model step of a tick with substeps.
+    #[inline(never)]
+    fn substep(&mut self, params: &Params, inputs: &Inputs) -> Outputs {
+        model::step_prepared(
+            params,
+            &self.constants.prepared,
+            &mut self.state,
+            &mut self.caches,
+            inputs,
+        )
+    }
+
     /// One tick: the pedals of `command`, the grade (`cycle_grade_rad` plus `route`'s at the
     /// distance where the tick starts), then `substeps` model steps with those inputs.
     #[inline(always)]
@@ -157,20 +169,20 @@ impl Stepper {
             brake: pedals.brake,
             grade_rad,
         };
-        let mut taken = 0;
-        loop {
-            let outputs = model::step_prepared(
-                params,
-                &c.prepared,
-                &mut self.state,
-                &mut self.caches,
-                &inputs,
-            );
+        // The first model step inlined here (the offline runner's only one), the others out
+        // of line: one inlined copy of the step, straight-line for the runner.
+        let mut outputs = model::step_prepared(
+            params,
+            &c.prepared,
+            &mut self.state,
+            &mut self.caches,
+            &inputs,
+        );
+        each(&outputs, &self.state);
+        for _ in 1..c.substeps {
+            outputs = self.substep(params, &inputs);
             each(&outputs, &self.state);
-            taken += 1;
-            if taken >= c.substeps {
-                return Stepped { pedals, outputs };
-            }
         }
+        Stepped { pedals, outputs }
     }
 }
