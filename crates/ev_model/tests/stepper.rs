@@ -56,6 +56,13 @@ fn follows_the_reference(distance_m: f64) -> bool {
     (distance_m - 450.0).abs() < 90.0
 }
 
+fn accelerator(accelerator: f64) -> Pedals {
+    Pedals {
+        accelerator,
+        brake: 0.0,
+    }
+}
+
 fn pedal_inputs(pedals: Pedals, grade_rad: f64) -> Inputs {
     Inputs {
         accelerator: pedals.accelerator,
@@ -68,10 +75,7 @@ fn pedal_inputs(pedals: Pedals, grade_rad: f64) -> Inputs {
 fn a_constant_pedal_command_steps_as_model_step_by_hand_does() {
     for p in [safari(), with(&["battery.model=ecm"])] {
         let dt = 0.01;
-        let pedals = Pedals {
-            accelerator: 0.6,
-            brake: 0.0,
-        };
+        let pedals = accelerator(0.6);
         let mut stepper = Stepper::new(&p, dt, 1);
         let (mut state, mut caches) = (State::new(&p), Caches::default());
         for k in 0..3000 {
@@ -205,10 +209,7 @@ fn the_route_grade_is_added_where_the_tick_starts() {
     )
     .expect("a valid route");
     let dt = 0.01;
-    let pedals = Pedals {
-        accelerator: 0.5,
-        brake: 0.0,
-    };
+    let pedals = accelerator(0.5);
     let mut stepper = Stepper::new(&p, dt, 1);
     let (mut state, mut caches) = (State::new(&p), Caches::default());
     let mut climbed = false;
