@@ -109,6 +109,12 @@ def test_plant_step_with_the_drivers_pedals_equals_the_offline_run():
     for c in compared:
         assert np.array_equal(many[c], offline[c]), c
     assert np.isnan(many["v_ref_mps"]).all()
+    # Only the columns asked for, the same values; a grade of zero is no grade.
+    few = ev_plant.Plant(ev_plant.Params(), dt_s=0.01).step_many(
+        accelerator, brake, np.zeros(len(accelerator)), columns=["soc", "v_mps"]
+    )
+    assert list(few) == ["soc", "v_mps"]
+    assert np.array_equal(few["soc"], offline["soc"]) and np.array_equal(few["v_mps"], offline["v_mps"])
 
 
 def test_plant_state_copies_roll_the_plant_back_exactly():
@@ -226,6 +232,8 @@ def test_nan_pedals_raise_and_leave_the_plant_as_it_was():
         plant.step_many(accelerator, np.zeros(10))
     with pytest.raises(ValueError, match="one length"):
         plant.step_many(np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match=r"unknown column\(s\) \['speed'\]"):
+        plant.step_many(np.zeros(3), np.zeros(3), columns=["v_mps", "speed"])
     assert plant.state.step == 1
     with pytest.raises(ValueError, match="dt_s must be in"):
         ev_plant.Plant(dt_s=0.5)

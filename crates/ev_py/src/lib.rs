@@ -711,60 +711,65 @@ impl Plant {
         })
     }
 
-    /// Steps for whole pedal sequences, the GIL released, written into `out`. The arguments
-    /// are the addresses of C-contiguous float64 arrays (`numpy.ndarray.ctypes.data`): `n`
-    /// values each (`grade_addr` 0: no grade) and `out` of `[column][step]`, `n` columns of
-    /// [`STEP_COLUMNS`]. Private to `ev_plant.Plant.step_many`, which makes those arrays and
-    /// holds them for the call: the limited API of CPython 3.10 has no buffer protocol, and
-    /// copying the columns through bytes would cost more than the steps. Every input is
-    /// checked before the first step (a bad one changes nothing).
-    fn _step_many_into(
+    /// Steps for whole pedal sequences, the GIL released. The inputs are float64 values as
+    /// little-endian bytes (`numpy.ndarray.tobytes`), `n` each (`grade` None: no grade); the
+    /// result is a bytearray of the chosen `columns` (indices into [`STEP_COLUMNS`]) as
+    /// little-endian float64, `[column][step]`. Private to `ev_plant.Plant.step_many`, which
+    /// makes the bytes and wraps the result: the limited API of CPython 3.10 has no buffer
+    /// protocol, and bytes keep every access bounds-checked. Every input is checked before the
+    /// first step (a bad one changes nothing).
+    #[pyo3(signature = (accelerator, brake, grade, columns))]
+    fn _step_many<'py>(
         &mut self,
-        py: Python<'_>,
-        accelerator_addr: usize,
-        brake_addr: usize,
-        grade_addr: usize,
-        n: usize,
-        out_addr: usize,
-    ) -> PyResult<()> {
-        let aligned = |addr: usize| addr != 0 && addr.is_multiple_of(std::mem::align_of::<f64>());
-        if !(aligned(accelerator_addr)
-            && aligned(brake_addr)
-            && aligned(out_addr)
-            && (grade_addr == 0 || aligned(grade_addr)))
-        {
-            return Err(value_error("step_many: arrays must be aligned float64"));
+        py: Python<'py>,
+        accelerator: &[u8],
+        brake: &[u8],
+        grade: Option<&[u8]>,
+        columns: Vec<usize>,
+    ) -> PyResult<Bound<'py, PyByteArray>> {
+        let n = accelerator.len() / 8;
+        let lengths_agree = accelerator.len() == n * 8
+            && brake.len() == n * 8
+            && grade.is_none_or(|g| g.len() == n * 8);
+        if !lengths_agree {
+            return Err(value_error(
+                "step_many: accelerator, brake and grade_rad must be float64 bytes of one length",
+            ));
         }
-        // SAFETY: the caller (ev_plant.Plant.step_many) passes live, aligned, C-contiguous
-        // float64 arrays of these lengths and keeps them referenced until this returns; `out`
-        // is a fresh array no other code holds.
-        let (accelerator, brake, grade, out) = unsafe {
-            (
-                std::slice::from_raw_parts(accelerator_addr as *const f64, n),
-                std::slice::from_raw_parts(brake_addr as *const f64, n),
-                (grade_addr != 0).then(|| std::slice::from_raw_parts(grade_addr as *const f64, n)),
-                std::slice::from_raw_parts_mut(out_addr as *mut f64, n * STEP_COLUMNS.len()),
-            )
+        if let Some(&c) = columns.iter().find(|&&c| c >= STEP_COLUMNS.len()) {
+            return Err(value_error(format!(
+                "step_many: column index {c} is not below {}",
+                STEP_COLUMNS.len()
+            )));
+        }
+        let value = |bytes: &[u8], k: usize| {
+            f64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"))
         };
-        for (name, values) in [
+        for (name, bytes) in [
             ("accelerator", Some(accelerator)),
             ("brake", Some(brake)),
             ("grade_rad", grade),
         ] {
-            if let Some(i) = values.and_then(|v| v.iter().position(|x| !x.is_finite())) {
-                check_input(name, values.expect("checked")[i], Some(i))?;
-            }
-        }
-        py.detach(|| {
-            for k in 0..n {
-                let g = grade.map_or(0.0, |g| g[k]);
-                let row = self.advance(accelerator[k], brake[k], g);
-                for (c, v) in row.into_iter().enumerate() {
-                    out[c * n + k] = v;
+            if let Some(bytes) = bytes {
+                for k in 0..n {
+                    check_input(name, value(bytes, k), Some(k))?;
                 }
             }
-        });
-        Ok(())
+        }
+        PyByteArray::new_with(py, columns.len() * n * 8, |out| {
+            // The bytearray is not yet visible to Python: no other thread can reach it.
+            py.detach(|| {
+                for k in 0..n {
+                    let g = grade.map_or(0.0, |g| value(g, k));
+                    let row = self.advance(value(accelerator, k), value(brake, k), g);
+                    for (j, &c) in columns.iter().enumerate() {
+                        let at = (j * n + k) * 8;
+                        out[at..at + 8].copy_from_slice(&row[c].to_le_bytes());
+                    }
+                }
+            });
+            Ok(())
+        })
     }
 
     /// A copy of the whole state; assign one back to roll the plant back to it.

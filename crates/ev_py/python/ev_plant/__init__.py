@@ -379,22 +379,32 @@ class Plant(_model.Plant):
         accelerator: Any,
         brake: Any,
         grade_rad: Any = None,
+        columns: Optional[Sequence[str]] = None,
     ) -> dict:
         """Step through whole pedal sequences (arrays of one length, grade [rad] optional);
-        returns ``{column: array}``. Every value is checked first: a NaN raises ``ValueError``
-        naming its index and leaves the plant as it was."""
+        returns ``{column: array}`` for ``columns`` (names of :data:`STEP_COLUMNS`; default
+        all 23 — ask for fewer when the run is long: each column is 8 bytes a step). Every
+        value is checked first: a NaN raises ``ValueError`` naming its index and leaves the
+        plant as it was."""
         a = _float64_array("accelerator", accelerator)
         b = _float64_array("brake", brake)
         g = None if grade_rad is None else _float64_array("grade_rad", grade_rad)
         if len(b) != len(a) or (g is not None and len(g) != len(a)):
             lengths = [len(a), len(b)] + ([] if g is None else [len(g)])
             raise ValueError(f"accelerator, brake and grade_rad must have one length, got {lengths}")
-        n = len(a)
-        # Native byte order float64, C-contiguous: what the native loop writes.
-        out = np.empty((len(STEP_COLUMNS), n), dtype=np.float64)
-        # a, b, g and out stay referenced here for the whole call.
-        self._step_many_into(a.ctypes.data, b.ctypes.data, 0 if g is None else g.ctypes.data, n, out.ctypes.data)
-        return {name: out[i] for i, name in enumerate(STEP_COLUMNS)}
+        names = list(STEP_COLUMNS) if columns is None else [columns] if isinstance(columns, str) else list(columns)
+        unknown = [c for c in names if c not in STEP_COLUMNS]
+        if unknown:
+            raise ValueError(f"step_many: unknown column(s) {unknown}; the columns are {list(STEP_COLUMNS)}")
+        index = [STEP_COLUMNS.index(c) for c in names]
+        raw = self._step_many(_le_bytes(a), _le_bytes(b), None if g is None else _le_bytes(g), index)
+        out = np.frombuffer(raw, dtype="<f8").reshape(len(names), len(a))
+        return {name: out[i] for i, name in enumerate(names)}
+
+
+def _le_bytes(array: np.ndarray) -> bytes:
+    """float64 values as the little-endian bytes the native loop reads."""
+    return array.astype("<f8", copy=False).tobytes()
 
 
 def _sweep_chunk(job: SweepJob, indices: list) -> str:
