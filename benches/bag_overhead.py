@@ -32,7 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
-BEGIN, END = "<!-- bag_overhead: begin -->", "<!-- bag_overhead: end -->"
+from marked import replace_block
 
 
 def timed(cmd: list[str], json_path: Path) -> dict:
@@ -167,11 +167,7 @@ def main() -> int:
     print(json.dumps({"medians": med, "sizes": sizes, "raw_bytes": raw_bytes, "messages": messages,
                       "memcpy_s": copy_s, "zstd_mbps": zstd_mbps}), file=sys.stderr)
     if args.update:
-        doc = args.update.read_text()
-        if BEGIN not in doc or END not in doc:
-            sys.exit(f"{args.update}: no {BEGIN} … {END} markers")
-        head, rest = doc.split(BEGIN, 1)
-        args.update.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
+        replace_block(args.update, "bag_overhead", text)
     return 0
 
 

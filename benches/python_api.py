@@ -2,12 +2,14 @@
 time, Plant.step calls per second, step_many steps per second, and a 1000-point sweep against
 FASTSim's Python API over the same 1000 vehicles, in the same run.
 
-    BENCH_VENV/bin/python benches/python_api.py --rounds 5 [--fastsim] > python_api.json
+    BENCH_VENV/bin/python benches/python_api.py --rounds 5 [--fastsim] [--update FILE] > python_api.json
 
 Needs `ev_plant` installed in the interpreter (`pip install ./crates/ev_py`), the `ev_plant`
 binary (`--bin`, default target/release/ev_plant) and, with `--fastsim`, FASTSim 3.1.0
 (benches/requirements-bench.txt). Prints one JSON object; rounds are interleaved (CLI, Python,
-CLI, …) so that a loaded machine slows both alike. Medians are reported.
+CLI, …) so that a loaded machine slows both alike. Medians are reported. --update rewrites the
+table between the markers <!-- python_api: begin/end --> of FILE (benches/run.sh passes
+benches/sections/python_package.md).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import ev_plant
+from marked import replace_block
 
 REPO = Path(__file__).resolve().parent.parent
 # The sweep: 1000 masses, a parameter both models have (FASTSim has no gear ratio).
@@ -55,13 +58,22 @@ def plant_step_calls_per_s(calls: int) -> float:
     return calls / (time.perf_counter() - t0)
 
 
-def step_many_steps_per_s(steps: int) -> float:
+def step_many_steps_per_s(steps: int, columns: list[str] | None) -> float:
     plant = ev_plant.Plant(dt_s=0.01)
     accelerator = np.full(steps, 0.3)
     brake = np.zeros(steps)
     t0 = time.perf_counter()
-    plant.step_many(accelerator, brake)
+    plant.step_many(accelerator, brake, columns=columns)
     return steps / (time.perf_counter() - t0)
+
+
+def fresh_bytes_per_s(size: int) -> float:
+    """How fast this process gets `size` bytes of fresh, written memory (a bytearray of zeros,
+    as step_many's result starts): the floor under returning 23 columns of a long run."""
+    t0 = time.perf_counter()
+    buf = bytearray(size)
+    buf[-1] = 1
+    return size / (time.perf_counter() - t0)
 
 
 def ev_plant_sweep_s(dt_s: float, workers: int) -> float:
@@ -103,8 +115,10 @@ def main() -> int:
     ap.add_argument("--cycle", default="wltc_class3b")
     ap.add_argument("--fastsim", action="store_true", help="also time the 1000 points in FASTSim")
     ap.add_argument("--sweep-rounds", type=int, default=1)
+    ap.add_argument("--update", type=Path, help="Markdown file whose python_api block gets the table")
     args = ap.parse_args()
 
+    load_start = os.getloadavg()
     cli, py_drive, py_call, py_cols = [], [], [], []
     for _ in range(args.rounds):
         cli.append(cli_drive_s(args.bin, args.cycle))
@@ -113,7 +127,9 @@ def main() -> int:
         py_call.append(call)
         py_cols.append(python_simulate(args.cycle, columns=True)[1])
     steps = [plant_step_calls_per_s(200_000) for _ in range(args.rounds)]
-    many = [step_many_steps_per_s(1_800_000) for _ in range(args.rounds)]
+    many = [step_many_steps_per_s(1_800_000, None) for _ in range(args.rounds)]
+    many_two = [step_many_steps_per_s(1_800_000, ["v_mps", "soc"]) for _ in range(args.rounds)]
+    fresh = [fresh_bytes_per_s(1_800_000 * 23 * 8) for _ in range(args.rounds)]
     sweeps = {"ev_plant_dt_0.01_s_1_worker": [], "ev_plant_dt_0.01_s_2_workers": [], "ev_plant_dt_0.1_s_2_workers": [], "fastsim_1_s": []}
     fastsim_version = None
     for _ in range(args.sweep_rounds):
@@ -135,15 +151,101 @@ def main() -> int:
         "python_simulate_with_columns_call_s": med(py_cols),
         "plant_step_calls_per_s": med(steps),
         "step_many_steps_per_s": med(many),
+        "step_many_two_columns_steps_per_s": med(many_two),
+        "fresh_memory_bytes_per_s": med(fresh),
         "sweep_points": SWEEP_POINTS,
         "sweep_s": {k: med(v) for k, v in sweeps.items() if v},
         "fastsim_version": fastsim_version,
         "cpu_count": os.cpu_count(),
-        "loadavg_1min_at_end": os.getloadavg()[0],
+        "loadavg_at_start": load_start,
+        "loadavg_at_end": os.getloadavg(),
     }
     json.dump(out, sys.stdout, indent=1)
     print()
+    if args.update:
+        replace_block(args.update, "python_api", table(out, args))
     return 0
+
+
+def table(out: dict, args: argparse.Namespace) -> str:
+    """The measured figures as BENCHMARKS.md shows them, each beside the issue's target."""
+    cycle_steps = ev_plant.Cycle(out["cycle"]).duration_s / 0.01
+    cli_rate = cycle_steps / out["cli_drive_s"]
+    sweep = out["sweep_s"]
+    load = lambda l: " ".join(f"{x:.2f}" for x in l)  # noqa: E731
+    verdict = lambda ok: "met" if ok else "**not met**"  # noqa: E731
+    rows = [
+        (
+            f"`simulate` of {out['cycle']} from Python, drive only (`wall_time_s`)",
+            f"{out['python_drive_s'] * 1e3:.1f} ms against the CLI's {out['cli_drive_s'] * 1e3:.1f} ms: "
+            f"{(out['python_drive_over_cli'] - 1) * 100:+.1f} %",
+            "within 5 % of the CLI",
+            verdict(abs(out["python_drive_over_cli"] - 1) <= 0.05),
+        ),
+        (
+            "the whole `simulate` call (performance tests and summary included), without / with the 23 columns",
+            f"{out['python_simulate_call_s'] * 1e3:.0f} ms / {out['python_simulate_with_columns_call_s'] * 1e3:.0f} ms",
+            "",
+            "",
+        ),
+        (
+            "`Plant.step(0.3, 0.0)` in a Python loop, 200 000 calls",
+            f"{out['plant_step_calls_per_s'] / 1e6:.2f} M calls/s",
+            "≥ 1 M calls/s",
+            verdict(out["plant_step_calls_per_s"] >= 1e6),
+        ),
+        (
+            "`Plant.step_many`, 1.8 M steps in one call, 23 columns out",
+            f"{out['step_many_steps_per_s'] / 1e6:.1f} M steps/s (the CLI's drive in the same run: "
+            f"{cli_rate / 1e6:.1f} M steps/s with the driver)",
+            "≥ 20 M steps/s",
+            verdict(out["step_many_steps_per_s"] >= 20e6),
+        ),
+        (
+            "`Plant.step_many(…, columns=[\"v_mps\", \"soc\"])`, 1.8 M steps, 2 columns out",
+            f"{out['step_many_two_columns_steps_per_s'] / 1e6:.1f} M steps/s",
+            "≥ 20 M steps/s",
+            verdict(out["step_many_two_columns_steps_per_s"] >= 20e6),
+        ),
+        (
+            "fresh memory for the 23 columns of 1.8 M steps (331 MB `bytearray`, the floor under the row above it)",
+            f"{out['fresh_memory_bytes_per_s'] / 1e9:.2f} GB/s: "
+            f"{1_800_000 * 23 * 8 / out['fresh_memory_bytes_per_s'] * 1e3:.0f} ms, i.e. at most "
+            f"{out['fresh_memory_bytes_per_s'] / (23 * 8) / 1e6:.1f} M steps/s with 23 columns",
+            "",
+            "",
+        ),
+        (
+            f"sweep of {out['sweep_points']} masses on {out['cycle']} (`ev_plant.sweep`), wall",
+            f"10 ms steps: {sweep['ev_plant_dt_0.01_s_1_worker']:.2f} s on 1 worker, "
+            f"{sweep['ev_plant_dt_0.01_s_2_workers']:.2f} s on 2; 0.1 s steps on 2: "
+            f"{sweep['ev_plant_dt_0.1_s_2_workers']:.2f} s",
+            "against FASTSim, same points, same run",
+            "",
+        ),
+    ]
+    if "fastsim_1_s" in sweep:
+        rows.append(
+            (
+                f"the same {out['sweep_points']} masses through FASTSim {out['fastsim_version']}'s Python API "
+                "(one `SimDrive` per vehicle, its 1 s step), wall",
+                f"{sweep['fastsim_1_s']:.2f} s: "
+                f"{sweep['fastsim_1_s'] / sweep['ev_plant_dt_0.01_s_1_worker']:.1f}× ev_plant's 1-worker time at 10 ms steps",
+                "",
+                "",
+            )
+        )
+    lines = [
+        f"`benches/python_api.py --rounds {args.rounds}{' --fastsim' if args.fastsim else ''}` "
+        f"(run by `benches/run.sh`): medians of {args.rounds} interleaved rounds (sweeps: "
+        f"{args.sweep_rounds}); load average {load(out['loadavg_at_start'])} at the start, "
+        f"{load(out['loadavg_at_end'])} at the end ({out['cpu_count']} cores).",
+        "",
+        "| what | measured | target | |",
+        "| --- | --- | --- | --- |",
+    ]
+    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -8,13 +8,16 @@
 #            Python loop of the same model; criterion's step and whole-cycle figures; peak RSS.
 #   bags     what `simulate --bag` costs (benches/bag_overhead.py; its table goes into
 #            benches/sections/bags.md, which report.py appends)
+#   python   the Python package (crates/ev_py, built into the bench venv) against the CLI and a
+#            1000-point sweep against FASTSim's Python API (benches/python_api.py; its table goes
+#            into benches/sections/python_package.md)
 #   online   the ROS figures (jitter, latency, lockstep, CPU) vs a plain rclpy plant, and the
 #            fleet of N plants in one process — inside scripts/in_netns.sh (loopback only).
 # Rounds are interleaved (ours, then each peer, N times) so that load from other processes on
 # this shared machine hits both sides alike; medians and per-round ratios are reported, and the
 # load average is recorded before and after.
 #
-# Not a test, and not part of scripts/test.sh. Default total ≈ 10 minutes on 2 cores.
+# Not a test, and not part of scripts/test.sh. Default total ≈ 15 minutes on 2 cores.
 # Env:  BENCH_RUNS            rounds per offline measurement (default 5; --quick: 3)
 #       BENCH_PY_RUNS_1MS     rounds of the Python baseline at 1 ms (default 1; 1.8 M Python steps)
 #       BENCH_VENV            venv with fastsim + numpy (default ~/.cache/ev_plant/bench-venv)
@@ -130,6 +133,15 @@ stage "offline: the cost of writing a bag (benches/bag_overhead.py -> benches/se
 cmd "python3 benches/bag_overhead.py --bin $BIN/ev_plant --runs $RUNS --update benches/sections/bags.md"
 python3 benches/bag_overhead.py --bin "$BIN/ev_plant" --runs "$RUNS" --update benches/sections/bags.md \
     > "$OUT/bag_overhead.md" 2> "$OUT/bag_overhead.json"
+
+stage "python: the ev_plant package in the bench venv (crates/ev_py, maturin), then benches/python_api.py"
+PATH="$VENV/bin:$PATH" "$PY" -m pip install -q --disable-pip-version-check --no-input --force-reinstall \
+    --no-deps --no-build-isolation ./crates/ev_py > "$OUT/python_wheel.log" 2>&1 \
+    || { cat "$OUT/python_wheel.log" >&2; exit 1; }
+cmd "$PY benches/python_api.py --rounds $RUNS --fastsim --bin $BIN/ev_plant --update benches/sections/python_package.md"
+"$PY" benches/python_api.py --rounds "$RUNS" --fastsim --bin "$BIN/ev_plant" \
+    --update benches/sections/python_package.md > "$OUT/python_api.json"
+record python_api "$(cat "$OUT/python_api.json")"
 record load "{\"when\": \"after offline\", \"loadavg\": \"$(load)\"}"
 
 # --- online --------------------------------------------------------------------------------------
