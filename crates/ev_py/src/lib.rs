@@ -431,11 +431,16 @@ fn run_error(e: RunError, pending: Option<PyErr>) -> PyErr {
     }
 }
 
-/// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL.
+/// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL. Inlined
+/// into the drive loop: a call on every step costs the loop its registers (≈ 30 % of its time).
+#[inline(always)]
 fn signal_pending(steps: u64, pending: &mut Option<PyErr>) -> bool {
-    if !steps.is_multiple_of(SIGNAL_CHECK_STEPS) {
-        return false;
-    }
+    steps.is_multiple_of(SIGNAL_CHECK_STEPS) && check_signals(pending)
+}
+
+#[cold]
+#[inline(never)]
+fn check_signals(pending: &mut Option<PyErr>) -> bool {
     if let Err(e) = Python::attach(|py| py.check_signals()) {
         *pending = Some(e);
         return true;
