@@ -1,5 +1,7 @@
 //! `simulate --plots DIR` and `--report DIR`: a run's figures and its HTML page.
 
+use std::path::Path;
+
 use anyhow::{Context, Result};
 
 use ev_plant::model::Params;
@@ -9,14 +11,19 @@ use ev_plant::sim::Summary;
 use ev_plant::trace::RunTrace;
 
 use super::progress::Progress;
-use super::simulate::SimulateArgs;
 
-pub fn write(
-    args: &SimulateArgs,
-    params: &Params,
-    summary: &Summary,
-    trace: &RunTrace,
-) -> Result<()> {
+/// Where a run's figures and page go, and how much is said about it.
+pub struct Outputs<'a> {
+    /// `--plots DIR`.
+    pub plots: Option<&'a Path>,
+    /// `--report DIR`.
+    pub report: Option<&'a Path>,
+    /// Where the parameters came from, as the page states it.
+    pub params_source: String,
+    pub quiet: bool,
+}
+
+pub fn write(args: &Outputs, params: &Params, summary: &Summary, trace: &RunTrace) -> Result<()> {
     if let Some(dir) = &args.plots {
         // The six figures and the overview.
         let bar = Progress::items(RUN_FIGURES.len() as u64 + 1, "figures", args.quiet);
@@ -31,10 +38,9 @@ pub fn write(
     }
     if let Some(dir) = &args.report {
         let bar = Progress::items(report::PARTS, "report", args.quiet);
-        let source = args.vehicle.source();
         let context = report::ReportContext {
-            params_source: &source,
-            extra_rows: super::simulate::performance_rows(&summary.performance),
+            params_source: &args.params_source,
+            extra_rows: report::performance_rows(&summary.performance),
         };
         let page = report::write(dir, params, summary, trace, &context, |part| bar.item(part))
             .with_context(|| format!("{}: writing the report", dir.display()))?;

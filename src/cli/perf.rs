@@ -7,9 +7,8 @@ use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::performance::{self, MPS_PER_KMH};
 use ev_plant::model::Params;
+use ev_plant::report::speed_mark_text;
 use ev_plant::sim::{self, RunOptions};
-
-use super::simulate::speed_mark_text;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Test {

@@ -11,7 +11,6 @@ use clap::Args;
 use ev_plant::bag::{BagWriter, WriterOptions};
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
-use ev_plant::model::performance::{PerformanceSummary, DEFAULT_DRIVEN_AXLE_SHARE};
 use ev_plant::model::{Params, State};
 use ev_plant::output::{write_file, AtomicFile};
 use ev_plant::ros::node::shutdown_signal;
@@ -21,7 +20,7 @@ use ev_plant::route::Route;
 use ev_plant::sim::{self, Record, RunOptions, Summary};
 use ev_plant::trace::RunTrace;
 
-use super::progress;
+use super::{figures, progress};
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -293,7 +292,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             .with_context(|| format!("{}: cannot write", path.display()))?;
     }
     if let Some(trace) = &trace {
-        super::figures::write(args, &params, &summary, trace)?;
+        let outputs = figures::Outputs {
+            plots: args.plots.as_deref(),
+            report: args.report.as_deref(),
+            params_source: args.vehicle.source(),
+            quiet: args.quiet,
+        };
+        figures::write(&outputs, &params, &summary, trace)?;
     }
     if !args.quiet {
         print_summary(&summary, &params);
@@ -515,45 +520,10 @@ impl StopSignals {
 }
 
 fn print_summary(s: &Summary, params: &ev_plant::model::Params) {
-    let rows = ev_plant::report::summary_rows(s, params, performance_rows(&s.performance));
+    use ev_plant::report::{performance_rows, summary_rows};
+    let rows = summary_rows(s, params, performance_rows(&s.performance));
     let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
     for (k, v) in rows {
         println!("{k:<width$}  {v}");
     }
-}
-
-/// A time and distance to a speed, or that it is not reached.
-pub fn speed_mark_text(time_s: Option<f64>, distance_m: Option<f64>, top_speed_kmh: f64) -> String {
-    match (time_s, distance_m) {
-        (Some(t), Some(d)) => format!("{t:.2} s, {d:.0} m"),
-        _ => format!("not reachable (top speed {top_speed_kmh:.1} km/h)"),
-    }
-}
-
-/// The standard performance tests as summary rows (also printed by `ev_plant perf`).
-pub fn performance_rows(p: &PerformanceSummary) -> Vec<(&'static str, String)> {
-    let share = DEFAULT_DRIVEN_AXLE_SHARE * 100.0;
-    vec![
-        ("0-50 km/h (full accelerator)", speed_mark_text(p.accel_0_50_s, p.accel_0_50_m, p.top_speed_kmh)),
-        ("0-100 km/h (full accelerator)", speed_mark_text(p.accel_0_100_s, p.accel_0_100_m, p.top_speed_kmh)),
-        (
-            "top speed",
-            format!("{:.1} km/h at {:.0} rpm, limited by {}", p.top_speed_kmh, p.top_speed_motor_rpm, p.top_speed_limit.describe()),
-        ),
-        (
-            "gradeability",
-            format!(
-                "{:.1} % from standstill ({}), {:.1} % at 20 km/h ({}); {share:.0} % of the weight on the driven axle",
-                p.gradeability_0_pct,
-                p.gradeability_0_limit.describe(),
-                p.gradeability_20_pct,
-                p.gradeability_20_limit.describe()
-            ),
-        ),
-        (
-            "starting torque required",
-            format!("{:.1} N·m by the cycle at t = {:.0} s (launches below 20 km/h)", p.starting_torque_required_nm, p.starting_torque_required_time_s),
-        ),
-        ("cruise at 50 km/h", format!("{:.0} W from the battery, {:.1} Wh/km", p.cruise_50_battery_w, p.cruise_50_wh_per_km)),
-    ]
 }

@@ -1,5 +1,6 @@
 //! The run's summary as labelled rows: the table `simulate` prints and the report shows.
 
+use crate::model::performance::{PerformanceSummary, DEFAULT_DRIVEN_AXLE_SHARE};
 use crate::model::Params;
 use crate::sim::Summary;
 
@@ -96,4 +97,40 @@ pub fn summary_rows(
         );
     }
     rows
+}
+
+/// A time and distance to a speed, or that it is not reached.
+pub fn speed_mark_text(time_s: Option<f64>, distance_m: Option<f64>, top_speed_kmh: f64) -> String {
+    match (time_s, distance_m) {
+        (Some(t), Some(d)) => format!("{t:.2} s, {d:.0} m"),
+        _ => format!("not reachable (top speed {top_speed_kmh:.1} km/h)"),
+    }
+}
+
+/// The standard performance tests as summary rows (the extra rows of [`summary_rows`] in `simulate`'s printout and the report page).
+pub fn performance_rows(p: &PerformanceSummary) -> Vec<(&'static str, String)> {
+    let share = DEFAULT_DRIVEN_AXLE_SHARE * 100.0;
+    vec![
+        ("0-50 km/h (full accelerator)", speed_mark_text(p.accel_0_50_s, p.accel_0_50_m, p.top_speed_kmh)),
+        ("0-100 km/h (full accelerator)", speed_mark_text(p.accel_0_100_s, p.accel_0_100_m, p.top_speed_kmh)),
+        (
+            "top speed",
+            format!("{:.1} km/h at {:.0} rpm, limited by {}", p.top_speed_kmh, p.top_speed_motor_rpm, p.top_speed_limit.describe()),
+        ),
+        (
+            "gradeability",
+            format!(
+                "{:.1} % from standstill ({}), {:.1} % at 20 km/h ({}); {share:.0} % of the weight on the driven axle",
+                p.gradeability_0_pct,
+                p.gradeability_0_limit.describe(),
+                p.gradeability_20_pct,
+                p.gradeability_20_limit.describe()
+            ),
+        ),
+        (
+            "starting torque required",
+            format!("{:.1} N·m by the cycle at t = {:.0} s (launches below 20 km/h)", p.starting_torque_required_nm, p.starting_torque_required_time_s),
+        ),
+        ("cruise at 50 km/h", format!("{:.0} W from the battery, {:.1} Wh/km", p.cruise_50_battery_w, p.cruise_50_wh_per_km)),
+    ]
 }

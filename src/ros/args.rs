@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 use serde_yaml::Value;
 
-use super::security::SecurityEnv;
+use super::security::{SecurityEnv, StrategyError};
 
 /// One parameter source, kept in command-line order.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,6 +66,13 @@ impl fmt::Display for ArgsError {
 }
 
 impl std::error::Error for ArgsError {}
+
+// A bad security variable is reported as the other ROS environment variables are.
+impl From<StrategyError> for ArgsError {
+    fn from(e: StrategyError) -> Self {
+        ArgsError(e.to_string())
+    }
+}
 
 fn split_assignment<'a>(flag: &str, text: &'a str) -> Result<(&'a str, &'a str), ArgsError> {
     text.split_once(":=")
@@ -421,5 +428,12 @@ mod tests {
         assert!(env(&[("ROS_DOMAIN_ID", "300")]).is_err());
         assert!(env(&[("ROS_DOMAIN_ID", "x")]).is_err());
         assert!(env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "MOON")]).is_err());
+        assert_eq!(
+            env(&[("ROS_SECURITY_STRATEGY", "enforce")])
+                .unwrap_err()
+                .to_string(),
+            "--ros-args: ROS_SECURITY_STRATEGY=`enforce` is not `Enforce` or `Permissive` \
+             (case matters, as in rcl)"
+        );
     }
 }

@@ -14,8 +14,6 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use super::args::ArgsError;
-
 /// The files of an enclave directory, under the names SROS2 (rmw_dds_common) gives them and
 /// RustDDS's `with_ros_default_names` reads.
 pub const ENCLAVE_FILES: [&str; 6] = [
@@ -56,17 +54,18 @@ impl Default for SecurityEnv {
     }
 }
 
+/// A `ROS_SECURITY_STRATEGY` that is neither rcl's `Enforce` nor `Permissive`: the value given.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("ROS_SECURITY_STRATEGY=`{0}` is not `Enforce` or `Permissive` (case matters, as in rcl)")]
+pub struct StrategyError(pub String);
+
 impl SecurityEnv {
-    pub fn from_vars(get: impl Fn(&str) -> Option<String>) -> Result<Self, ArgsError> {
+    pub fn from_vars(get: impl Fn(&str) -> Option<String>) -> Result<Self, StrategyError> {
         let set = |name: &str| get(name).filter(|v| !v.trim().is_empty());
         let strategy = match set("ROS_SECURITY_STRATEGY").as_deref().map(str::trim) {
             None | Some("Permissive") => Strategy::Permissive,
             Some("Enforce") => Strategy::Enforce,
-            Some(other) => {
-                return Err(ArgsError(format!(
-                    "ROS_SECURITY_STRATEGY=`{other}` is not `Enforce` or `Permissive` (case matters, as in rcl)"
-                )))
-            }
+            Some(other) => return Err(StrategyError(other.to_string())),
         };
         Ok(Self {
             enable: set("ROS_SECURITY_ENABLE").is_some_and(|v| v.trim() == "true"),
@@ -191,7 +190,7 @@ pub fn plan(
 mod tests {
     use super::*;
 
-    fn env(pairs: &[(&str, &str)]) -> Result<SecurityEnv, ArgsError> {
+    fn env(pairs: &[(&str, &str)]) -> Result<SecurityEnv, StrategyError> {
         SecurityEnv::from_vars(|k| {
             pairs
                 .iter()
