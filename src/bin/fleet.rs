@@ -30,14 +30,12 @@ use ev_plant::cycle::{self, Cycle};
 use ev_plant::model::{self, Caches, Inputs, Outputs, Params, State};
 use ev_plant::ros::args::RosEnv;
 use ev_plant::ros::clock::{set_realtime_priority, CycleClock, Ticker};
-use ev_plant::ros::msgs::{BatteryState, Float64, Odometry, RosType, VehicleState};
 use ev_plant::ros::node::{qos, shutdown_signal};
 use ev_plant::ros::plant_bag::default_frames;
 use ev_plant::ros::plant_topics::{
-    Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, MOTOR_SPEED, MOTOR_TORQUE,
-    ODOM, SPEED, STATE,
+    Dds, MakeWriter, OutputMessage, OutputWriters, StepReport, Topic, CLOCK, OUTPUTS,
 };
-use ev_plant::ros::report::{self, Frames, Scalars, StepContext};
+use ev_plant::ros::report::{self, Frames, StepContext};
 use ev_plant::ros::{context, plant};
 use ev_plant::sim::{step_ns, Driver};
 
@@ -101,26 +99,8 @@ enum Nodes {
     One,
 }
 
-/// What a Float64 topic carries, picked from the plant's own values (`report::scalars`: the
-/// same signs and units as `vehicle_plant`).
-type Reading = fn(&Scalars) -> f64;
-
-/// The plain Float64 topics of `vehicle_plant`, with what each carries.
-const FLOAT_TOPICS: &[(Topic<Float64>, Reading)] = &[
-    (SPEED, |v| v.speed_mps),
-    (MOTOR_TORQUE, |v| v.motor_torque_nm),
-    (MOTOR_SPEED, |v| v.motor_speed_radps),
-    (BATTERY_VOLTAGE, |v| v.battery_voltage_v),
-    (BATTERY_CURRENT, |v| v.battery_current_a),
-    (BATTERY_SOC, |v| v.battery_soc),
-];
-
-struct CarPublishers {
-    state: Option<Publisher<VehicleState>>,
-    odom: Option<Publisher<Odometry>>,
-    battery: Option<Publisher<BatteryState>>,
-    floats: Vec<(Publisher<Float64>, Reading)>,
-}
+/// A car's writers: those of `vehicle_plant`'s output table that `--topics` picks.
+type CarPublishers = OutputWriters<Dds>;
 
 struct Car {
     pubs: CarPublishers,
@@ -137,9 +117,10 @@ struct Car {
 /// Every topic a car can publish: those of `vehicle_plant` but `/clock` (the fleet runs on the
 /// wall clock).
 fn all_topics() -> Vec<&'static str> {
-    [STATE.name, ODOM.name, BATTERY_STATE.name]
-        .into_iter()
-        .chain(FLOAT_TOPICS.iter().map(|(topic, _)| topic.name))
+    OUTPUTS
+        .iter()
+        .map(|t| t.name)
+        .filter(|&name| name != CLOCK.name)
         .collect()
 }
 
@@ -161,19 +142,26 @@ fn wanted(topics: &str) -> anyhow::Result<Vec<String>> {
         .collect()
 }
 
-fn publisher<M: ros2_client::Message + RosType>(
-    node: &mut ros2_client::Node,
-    namespace: &str,
-    topic: Topic<M>,
-    profile: &ros2_client::QosProfile,
-) -> anyhow::Result<Publisher<M>> {
-    let full = format!("{namespace}/{}", topic.name);
-    let topic_name = Name::parse(&full).map_err(|e| anyhow!("topic `{full}`: {e:?}"))?;
-    let topic = node
-        .create_topic(&topic_name, M::type_name(), profile)
-        .map_err(|e| anyhow!("cannot create topic {full}: {e:?}"))?;
-    node.create_publisher(&topic, Some(profile.clone()))
-        .map_err(|e| anyhow!("cannot publish {full}: {e:?}"))
+/// Makes a car's writers: its topics under its namespace, on the node that carries it.
+struct CarWriters<'a> {
+    node: &'a mut ros2_client::Node,
+    namespace: &'a str,
+    profile: &'a ros2_client::QosProfile,
+}
+
+impl MakeWriter for CarWriters<'_> {
+    type Error = anyhow::Error;
+
+    fn writer<M: OutputMessage>(&mut self, topic: Topic<M>) -> anyhow::Result<Publisher<M>> {
+        let (node, profile) = (&mut *self.node, self.profile);
+        let full = format!("{}/{}", self.namespace, topic.name);
+        let topic_name = Name::parse(&full).map_err(|e| anyhow!("topic `{full}`: {e:?}"))?;
+        let topic = node
+            .create_topic(&topic_name, M::type_name(), profile)
+            .map_err(|e| anyhow!("cannot create topic {full}: {e:?}"))?;
+        node.create_publisher(&topic, Some(profile.clone()))
+            .map_err(|e| anyhow!("cannot publish {full}: {e:?}"))
+    }
 }
 
 fn create_node(
@@ -203,28 +191,12 @@ fn create_car(
     params: &Params,
 ) -> anyhow::Result<Car> {
     let namespace = format!("/car_{k}");
-    let has = |t: &str| topics.iter().any(|x| x == t);
-    let mut pubs = CarPublishers {
-        state: None,
-        odom: None,
-        battery: None,
-        floats: Vec::new(),
+    let mut make = CarWriters {
+        node,
+        namespace: &namespace,
+        profile,
     };
-    if has(STATE.name) {
-        pubs.state = Some(publisher(node, &namespace, STATE, profile)?);
-    }
-    if has(ODOM.name) {
-        pubs.odom = Some(publisher(node, &namespace, ODOM, profile)?);
-    }
-    if has(BATTERY_STATE.name) {
-        pubs.battery = Some(publisher(node, &namespace, BATTERY_STATE, profile)?);
-    }
-    for &(topic, value) in FLOAT_TOPICS {
-        if has(topic.name) {
-            pubs.floats
-                .push((publisher(node, &namespace, topic, profile)?, value));
-        }
-    }
+    let pubs = CarPublishers::create(&mut make, |i| topics.iter().any(|t| t == OUTPUTS[i].name))?;
     let state = State::new(params);
     let last = report::outputs_at_rest(params, &state);
     Ok(Car {
@@ -261,40 +233,19 @@ impl Car {
 
     /// Publish the state after the last step; returns the number of messages sent.
     fn publish(&mut self, params: &Params, ctx: &StepContext, frames: &Frames) -> u64 {
-        let (s, o) = (&self.state, &self.last);
-        let mut sent = 0;
-        let mut count = |ok: bool| {
-            if ok {
-                sent += 1;
-            } else {
-                self.publish_errors += 1;
-            }
+        let step = StepReport {
+            params,
+            state: &self.state,
+            outputs: &self.last,
+            ctx,
+            frames,
         };
-        if let Some(p) = &self.pubs.state {
-            count(
-                p.publish(report::vehicle_state(params, s, o, ctx, &frames.odom))
-                    .is_ok(),
-            );
-        }
-        if let Some(p) = &self.pubs.odom {
-            count(p.publish(report::odometry(s, ctx.stamp_ns, frames)).is_ok());
-        }
-        if let Some(p) = &self.pubs.battery {
-            count(
-                p.publish(report::battery_state(
-                    params,
-                    s,
-                    o,
-                    ctx.stamp_ns,
-                    &frames.battery,
-                ))
-                .is_ok(),
-            );
-        }
-        let v = report::scalars(s, o);
-        for (p, value) in &self.pubs.floats {
-            count(p.publish(Float64 { data: value(&v) }).is_ok());
-        }
+        let mut sent = 0;
+        let errors = &mut self.publish_errors;
+        self.pubs.publish(&step, |_, result| match result {
+            Ok(()) => sent += 1,
+            Err(_) => *errors += 1,
+        });
         sent
     }
 }
@@ -680,18 +631,24 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ev_plant::ros::plant_topics::{CLOCK, OUTPUTS};
 
     #[test]
     fn a_car_publishes_what_the_plant_does_but_the_clock() {
-        let mut fleet = all_topics();
-        let mut plant: Vec<&str> = OUTPUTS
+        let plant: Vec<&str> = OUTPUTS
             .iter()
             .map(|t| t.name)
             .filter(|&name| name != CLOCK.name)
             .collect();
-        fleet.sort_unstable();
-        plant.sort_unstable();
-        assert_eq!(fleet, plant);
+        assert_eq!(all_topics(), plant);
+        assert_eq!(wanted("all").unwrap(), plant);
+        assert_eq!(
+            wanted("odom, battery/state").unwrap(),
+            ["odom", "battery/state"]
+        );
+        let err = wanted("/clock").unwrap_err().to_string();
+        assert!(
+            err.starts_with("--topics: `/clock` is not one of vehicle/state, odom, "),
+            "{err}"
+        );
     }
 }

@@ -429,7 +429,7 @@ impl OfflineBag {
             ..WriterOptions::default()
         };
         let mut writer = BagWriter::create(dir, options)?;
-        let topics = PlantTopics::add(&mut writer, &namespace, default_frames())?;
+        let mut topics = PlantTopics::add(&mut writer, &namespace, default_frames())?;
         let state = State::new(params);
         let rest = report::outputs_at_rest(params, &state);
         let ctx = StepContext {

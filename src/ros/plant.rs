@@ -21,7 +21,6 @@
 //! in lockstep a non-looping cycle ends the run: the plant publishes the final state, writes
 //! `summary_file` if set, and exits.
 
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::pin::Pin;
@@ -44,16 +43,12 @@ use super::clock::{
     set_realtime_priority, system_now_ns, CycleClock, LockstepGate, SimSchedule, StampMatch, Ticker,
 };
 use super::limits::LimitLog;
-use super::msgs::{
-    full_type_name, BatteryState, Clock, DriverCommand, Exact, Float64, Odometry, RosType, Time,
-    VehicleState,
-};
+use super::msgs::{full_type_name, Clock, DriverCommand, Exact, Float64, RosType};
 use super::node::{shutdown_signal, RosNode};
 use super::node::{NodeDoc, TopicDoc};
 use super::params::{node_parameters, ParamHandle, ParamTable, Range};
 use super::plant_topics::{
-    self, Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
-    MOTOR_TORQUE, ODOM, SPEED, STATE,
+    self, Dds, MakeWriter, OutputMessage, OutputWriters, StepReport, Topic, CLOCK, OUTPUTS,
 };
 use super::report::{self, Frames, StepContext};
 use super::safety::{self, check_pedals, check_reference, CommandGate, Freshness};
@@ -162,18 +157,13 @@ struct Refused(u16);
 const _: () = assert!(plant_topics::OUTPUTS.len() <= u16::BITS as usize);
 
 impl Refused {
-    /// The bit of the writer on `topic` (looked up only when a writer refused or is replaced).
-    fn bit(topic: &str) -> u16 {
-        let i = plant_topics::position(topic).expect("the plant publishes plant_topics::OUTPUTS");
-        1 << i
+    /// The writer of `OUTPUTS[index]`.
+    fn insert(&mut self, index: usize) {
+        self.0 |= 1 << index;
     }
 
-    fn insert(&mut self, topic: &str) {
-        self.0 |= Self::bit(topic);
-    }
-
-    fn has(self, topic: &str) -> bool {
-        self.0 & Self::bit(topic) != 0
+    fn has(self, index: usize) -> bool {
+        self.0 & (1 << index) != 0
     }
 
     fn names(self) -> Vec<&'static str> {
@@ -186,17 +176,12 @@ impl Refused {
     }
 }
 
-struct Publishers {
-    state: Publisher<VehicleState>,
-    odom: Publisher<Odometry>,
-    speed: Publisher<Float64>,
-    motor_torque: Publisher<Float64>,
-    motor_speed: Publisher<Float64>,
-    battery_voltage: Publisher<Float64>,
-    battery_current: Publisher<Float64>,
-    battery_soc: Publisher<Float64>,
-    battery_state: Publisher<BatteryState>,
-    clock: Option<Publisher<Clock>>,
+/// The plant's writers, one per output topic: [`plant_topics`]' table.
+type Publishers = OutputWriters<Dds>;
+
+/// Whether the plant publishes `OUTPUTS[index]`: every output, `/clock` in lockstep only.
+fn publishes(lockstep: bool, index: usize) -> bool {
+    lockstep || OUTPUTS[index] != CLOCK.graph()
 }
 
 /// Inputs are read as [`Exact`] messages: a payload of another size is not taken for one.
@@ -210,63 +195,13 @@ struct Subscriptions {
 
 type Incoming<'a, M> = Option<BoxStream<'a, ros2_client::ReadResult<(M, MessageInfo)>>>;
 
-impl Publishers {
-    fn create(node: &mut RosNode, lockstep: bool) -> anyhow::Result<Self> {
-        Ok(Self {
-            state: publisher(node, STATE)?,
-            odom: publisher(node, ODOM)?,
-            speed: publisher(node, SPEED)?,
-            motor_torque: publisher(node, MOTOR_TORQUE)?,
-            motor_speed: publisher(node, MOTOR_SPEED)?,
-            battery_voltage: publisher(node, BATTERY_VOLTAGE)?,
-            battery_current: publisher(node, BATTERY_CURRENT)?,
-            battery_soc: publisher(node, BATTERY_SOC)?,
-            battery_state: publisher(node, BATTERY_STATE)?,
-            clock: if lockstep {
-                Some(publisher(node, CLOCK)?)
-            } else {
-                None
-            },
-        })
-    }
+impl MakeWriter for RosNode {
+    type Error = anyhow::Error;
 
-    /// Replace the writers in `which` by new ones on the same topics. The old writer (and the
-    /// samples its readers had not acknowledged) goes; every reader matches the new one, the
-    /// driver at once, as a new writer on a known topic.
-    fn renew(&mut self, node: &mut RosNode, which: Refused) -> anyhow::Result<()> {
-        fn renew<M: ros2_client::Message + RosType>(
-            node: &mut RosNode,
-            which: Refused,
-            topic: Topic<M>,
-            writer: &mut Publisher<M>,
-        ) -> anyhow::Result<()> {
-            if which.has(topic.name) {
-                *writer = publisher(node, topic)?;
-            }
-            Ok(())
-        }
-        renew(node, which, STATE, &mut self.state)?;
-        renew(node, which, ODOM, &mut self.odom)?;
-        renew(node, which, SPEED, &mut self.speed)?;
-        renew(node, which, MOTOR_TORQUE, &mut self.motor_torque)?;
-        renew(node, which, MOTOR_SPEED, &mut self.motor_speed)?;
-        renew(node, which, BATTERY_VOLTAGE, &mut self.battery_voltage)?;
-        renew(node, which, BATTERY_CURRENT, &mut self.battery_current)?;
-        renew(node, which, BATTERY_SOC, &mut self.battery_soc)?;
-        renew(node, which, BATTERY_STATE, &mut self.battery_state)?;
-        if let Some(clock) = &mut self.clock {
-            renew(node, which, CLOCK, clock)?;
-        }
-        Ok(())
+    /// A writer on `topic`: the type parameter makes it carry the topic's message type.
+    fn writer<M: OutputMessage>(&mut self, topic: Topic<M>) -> anyhow::Result<Publisher<M>> {
+        self.publisher(topic.name)
     }
-}
-
-/// A writer on `topic`: the type parameter makes it carry the topic's message type.
-fn publisher<M: ros2_client::Message + RosType>(
-    node: &mut RosNode,
-    topic: Topic<M>,
-) -> anyhow::Result<Publisher<M>> {
-    node.publisher(topic.name)
 }
 
 fn stream<M>(sub: &Option<Subscription<M>>) -> Incoming<'_, M>
@@ -610,57 +545,23 @@ impl Plant {
     }
 
     /// Publish the state of the current step on every topic; returns the writers that refused.
-    fn publish(&mut self, node: &RosNode, pubs: &Publishers) -> Refused {
+    fn publish(&mut self, node: &RosNode, pubs: &mut Publishers) -> Refused {
         self.states_published += 1;
-        let stamp = self.ctx.stamp_ns;
-        let (m, s, o) = (&*self.model, &self.state, &self.last);
+        let step = StepReport {
+            params: &self.model,
+            state: &self.state,
+            outputs: &self.last,
+            ctx: &self.ctx,
+            frames: &self.frames,
+        };
         let mut refused = Refused::default();
         let mut first_error = None;
-        let mut count = |topic: &str, result: Result<(), Cow<'static, str>>| {
+        pubs.publish(&step, |index, result| {
             if let Err(e) = result {
-                refused.insert(topic);
+                refused.insert(index);
                 first_error.get_or_insert(e);
             }
-        };
-        if let Some(clock) = &pubs.clock {
-            count(
-                CLOCK.name,
-                clock
-                    .publish(Clock {
-                        clock: Time::from_ns(stamp),
-                    })
-                    .map_err(refusal),
-            );
-        }
-        count(
-            STATE.name,
-            pubs.state
-                .publish(report::vehicle_state(m, s, o, &self.ctx, &self.frames.odom))
-                .map_err(refusal),
-        );
-        count(
-            ODOM.name,
-            pubs.odom
-                .publish(report::odometry(s, stamp, &self.frames))
-                .map_err(refusal),
-        );
-        let v = report::scalars(s, o);
-        for (topic, p, data) in [
-            (SPEED, &pubs.speed, v.speed_mps),
-            (MOTOR_TORQUE, &pubs.motor_torque, v.motor_torque_nm),
-            (MOTOR_SPEED, &pubs.motor_speed, v.motor_speed_radps),
-            (BATTERY_VOLTAGE, &pubs.battery_voltage, v.battery_voltage_v),
-            (BATTERY_CURRENT, &pubs.battery_current, v.battery_current_a),
-            (BATTERY_SOC, &pubs.battery_soc, v.battery_soc),
-        ] {
-            count(topic.name, p.publish(Float64 { data }).map_err(refusal));
-        }
-        count(
-            BATTERY_STATE.name,
-            pubs.battery_state
-                .publish(report::battery_state(m, s, o, stamp, &self.frames.battery))
-                .map_err(refusal),
-        );
+        });
         if let Some(e) = first_error {
             // Outside lockstep a full send window (a reliable subscriber that does not keep up)
             // refuses the message at once instead of holding the step loop; say so once per
@@ -688,7 +589,7 @@ impl Plant {
         self.writers_replaced += u64::from(stalled.0.count_ones());
         let t_s = crate::sim::ns_to_s(self.ctx.stamp_ns.saturating_sub(self.origin_ns));
         let started = Instant::now();
-        pubs.renew(node, stalled)?;
+        pubs.renew(node, |index| stalled.has(index))?;
         node.warn(&format!(
             "{} (new writer in {:.1} ms)",
             self.stall.message(&stalled.names().join(", "), t_s),
@@ -806,15 +707,6 @@ impl Plant {
     }
 }
 
-/// What a refused publish says: no allocation for the expected refusal (a full send window),
-/// which can come every step while a subscriber lags.
-fn refusal<M>(e: ros2_client::WriteError<M>) -> Cow<'static, str> {
-    match e {
-        ros2_client::WriteError::WouldBlock { .. } => Cow::Borrowed("send window full"),
-        other => Cow::Owned(other.to_string()),
-    }
-}
-
 fn create_io(
     node: &mut RosNode,
     plant: &Plant,
@@ -826,7 +718,7 @@ fn create_io(
     if !lockstep {
         node.set_publish_when_full(WhenFull::Fail);
     }
-    let pubs = Publishers::create(node, lockstep)?;
+    let pubs = Publishers::create(node, |index| publishes(lockstep, index))?;
     let command_mode = plant.mode == Mode::Command;
     let subs = Subscriptions {
         command: if command_mode {
@@ -949,7 +841,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     if reason == END_OF_RUN {
         // Subscribers that are still receiving get the final state before the node leaves.
         for _ in 0..3 {
-            plant.publish(&node, &pubs);
+            plant.publish(&node, &mut pubs);
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
     }
@@ -1125,23 +1017,44 @@ mod tests {
     #[test]
     fn every_output_has_its_own_refusal_bit() {
         let mut refused = Refused::default();
-        for (k, t) in plant_topics::OUTPUTS.iter().enumerate() {
-            assert!(!refused.has(t.name), "{}", t.name);
-            refused.insert(t.name);
+        for (k, t) in OUTPUTS.iter().enumerate() {
+            assert!(!refused.has(k), "{}", t.name);
+            refused.insert(k);
             assert_eq!(refused.0.count_ones() as usize, k + 1, "{}", t.name);
         }
     }
 
     #[test]
     fn refused_writers_are_named_in_publish_order() {
+        let at = |name| plant_topics::position(name).expect("an output");
         let mut refused = Refused::default();
-        for topic in [BATTERY_STATE.name, SPEED.name, CLOCK.name] {
-            refused.insert(topic);
+        for topic in [
+            plant_topics::BATTERY_STATE.name,
+            plant_topics::SPEED.name,
+            CLOCK.name,
+        ] {
+            refused.insert(at(topic));
         }
-        assert!(refused.has(SPEED.name) && !refused.has(STATE.name));
+        assert!(refused.has(at(plant_topics::SPEED.name)));
+        assert!(!refused.has(at(plant_topics::STATE.name)));
         assert_eq!(
             refused.names(),
             ["/clock", "vehicle/speed", "battery/state"]
         );
+    }
+
+    /// The plant's writers are the table's: all of it in lockstep, all but `/clock` otherwise.
+    #[test]
+    fn the_plant_publishes_every_output_and_the_clock_in_lockstep_only() {
+        let published = |lockstep| -> Vec<&str> {
+            (0..OUTPUTS.len())
+                .filter(|&i| publishes(lockstep, i))
+                .map(|i| OUTPUTS[i].name)
+                .collect()
+        };
+        let all: Vec<&str> = OUTPUTS.iter().map(|t| t.name).collect();
+        assert_eq!(published(true), all);
+        assert_eq!(published(false), all[1..]);
+        assert_eq!(all[0], CLOCK.name);
     }
 }

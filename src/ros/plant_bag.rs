@@ -1,12 +1,15 @@
 //! The live plant's topics in a bag: the same names (relative, under a namespace), types and
-//! messages `vehicle_plant` publishes (README "ROS 2 nodes"), built by the ROS layer's own
-//! [`report`] functions, so an offline bag and a live recording are interchangeable.
+//! messages `vehicle_plant` publishes (README "ROS 2 nodes"), built by the plant's own output
+//! table ([`super::plant_topics`]), so an offline bag and a live recording are interchangeable.
 
 use super::args::expand_name;
-use super::msgs::{Clock, DriverCommand, Float64, Time};
+use super::msgs::{DriverCommand, Float64};
 use super::plant;
-use super::plant_topics::{GraphTopic, OUTPUTS};
-use super::report::{self, Frames, StepContext};
+use super::plant_topics::{
+    GraphTopic, Output, OutputMessage, OutputVisitor, OutputWriters, StepReport, WriterKind,
+    OUTPUTS,
+};
+use super::report::{Frames, StepContext};
 use crate::model::{Outputs, Params, State};
 
 use crate::bag::{BagError, BagWriter, TopicId};
@@ -40,65 +43,86 @@ pub fn default_frames() -> Frames {
     }
 }
 
+/// Writers in a bag: a topic of the bag per output topic.
+pub enum InBag {}
+
+impl WriterKind for InBag {
+    type Writer<M: OutputMessage> = TopicId;
+}
+
 /// The plant's output topics registered in a bag, in [`OUTPUTS`] order.
 pub struct PlantTopics {
-    ids: [TopicId; OUTPUTS.len()],
+    ids: OutputWriters<InBag>,
     pub frames: Frames,
+}
+
+/// What is done to a bag's output topics, each in turn.
+enum BagWork<'s> {
+    /// Register the topic under a namespace.
+    Add { namespace: &'s str },
+    /// Write the step's message on the topic, stamped with the step.
+    Write(StepReport<'s>),
+}
+
+struct InBagVisitor<'a, 's> {
+    writer: &'a mut BagWriter,
+    work: BagWork<'s>,
+}
+
+impl OutputVisitor<InBag> for InBagVisitor<'_, '_> {
+    type Error = BagError;
+
+    fn visit<M: OutputMessage>(
+        &mut self,
+        output: &Output<M>,
+        id: &mut Option<TopicId>,
+    ) -> Result<(), BagError> {
+        match (&self.work, *id) {
+            (BagWork::Add { namespace }, _) => {
+                let topic = output.topic.graph();
+                let name = expand_name(topic.name, namespace);
+                *id = Some(self.writer.add_topic_named(&name, &topic.full_type())?);
+                Ok(())
+            }
+            (BagWork::Write(step), Some(id)) => {
+                let message = (output.message)(step);
+                self.writer.write(id, step.ctx.stamp_ns, &message)
+            }
+            (BagWork::Write(_), None) => Ok(()),
+        }
+    }
 }
 
 impl PlantTopics {
     pub fn add(writer: &mut BagWriter, namespace: &str, frames: Frames) -> Result<Self, BagError> {
-        let mut ids = Vec::with_capacity(OUTPUTS.len());
-        for t in &OUTPUTS {
-            ids.push(writer.add_topic_named(&expand_name(t.name, namespace), &t.full_type())?);
-        }
-        Ok(Self {
-            ids: ids.try_into().expect("one id per output"),
-            frames,
-        })
+        let mut ids = OutputWriters::none();
+        ids.visit(&mut InBagVisitor {
+            writer,
+            work: BagWork::Add { namespace },
+        })?;
+        Ok(Self { ids, frames })
     }
 
     /// Everything the plant publishes for one step, stamped `ctx.stamp_ns`, as `publish` does.
     pub fn write_step(
-        &self,
+        &mut self,
         writer: &mut BagWriter,
         params: &Params,
         state: &State,
         out: &Outputs,
         ctx: &StepContext,
     ) -> Result<(), BagError> {
-        let t = ctx.stamp_ns;
-        let [clock, vstate, odom, speed, torque, motor_speed, voltage, current, soc, battery] =
-            self.ids;
-        writer.write(
-            clock,
-            t,
-            &Clock {
-                clock: Time::from_ns(t),
-            },
-        )?;
-        writer.write(
-            vstate,
-            t,
-            &report::vehicle_state(params, state, out, ctx, &self.frames.odom),
-        )?;
-        writer.write(odom, t, &report::odometry(state, t, &self.frames))?;
-        let v = report::scalars(state, out);
-        for (id, data) in [
-            (speed, v.speed_mps),
-            (torque, v.motor_torque_nm),
-            (motor_speed, v.motor_speed_radps),
-            (voltage, v.battery_voltage_v),
-            (current, v.battery_current_a),
-            (soc, v.battery_soc),
-        ] {
-            writer.write(id, t, &Float64 { data })?;
-        }
-        writer.write(
-            battery,
-            t,
-            &report::battery_state(params, state, out, t, &self.frames.battery),
-        )
+        let step = StepReport {
+            params,
+            state,
+            outputs: out,
+            ctx,
+            frames: &self.frames,
+        };
+        self.ids.visit(&mut InBagVisitor {
+            writer,
+            work: BagWork::Write(step),
+        })
     }
 }
 
@@ -108,11 +132,12 @@ mod tests {
     use crate::bag::cdr::{self, CdrEncode};
     use crate::bag::{Bag, WriterOptions};
     use crate::model::{self, Caches, Inputs};
-    use crate::ros::msgs::RosType;
+    use crate::ros::msgs::{Clock, RosType, Time};
     use crate::ros::plant_topics::{
         Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
         MOTOR_TORQUE, ODOM, SPEED, STATE,
     };
+    use crate::ros::report;
 
     /// A stored message as (topic, type, payload).
     type Stored = (String, String, Vec<u8>);
@@ -151,7 +176,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("step");
         let mut writer = BagWriter::create(&dir, WriterOptions::default()).unwrap();
-        let topics = PlantTopics::add(&mut writer, "/car1", frames.clone()).unwrap();
+        let mut topics = PlantTopics::add(&mut writer, "/car1", frames.clone()).unwrap();
         topics
             .write_step(&mut writer, &params, &state, &out, &ctx)
             .unwrap();
@@ -166,7 +191,6 @@ mod tests {
             .unwrap();
 
         let (t, ns) = (ctx.stamp_ns, "/car1");
-        let v = report::scalars(&state, &out);
         let float = |topic, data| stored(topic, ns, &Float64 { data });
         let expected = vec![
             stored(
@@ -182,18 +206,32 @@ mod tests {
                 &report::vehicle_state(&params, &state, &out, &ctx, &frames.odom),
             ),
             stored(ODOM, ns, &report::odometry(&state, t, &frames)),
-            float(SPEED, v.speed_mps),
-            float(MOTOR_TORQUE, v.motor_torque_nm),
-            float(MOTOR_SPEED, v.motor_speed_radps),
-            float(BATTERY_VOLTAGE, v.battery_voltage_v),
-            float(BATTERY_CURRENT, v.battery_current_a),
-            float(BATTERY_SOC, v.battery_soc),
+            // ROS conventions: rad/s, and a discharging current negative.
+            float(SPEED, state.speed_mps),
+            float(MOTOR_TORQUE, out.motor_torque_nm),
+            float(
+                MOTOR_SPEED,
+                out.motor_speed_rpm * std::f64::consts::PI / 30.0,
+            ),
+            float(BATTERY_VOLTAGE, out.battery.pack_voltage_v),
+            float(BATTERY_CURRENT, -out.battery.pack_current_a),
+            float(BATTERY_SOC, state.battery.soc),
             stored(
                 BATTERY_STATE,
                 ns,
                 &report::battery_state(&params, &state, &out, t, &frames.battery),
             ),
         ];
+        assert!(out.battery.pack_current_a > 0.0, "discharging: {out:?}");
         assert_eq!(written, expected);
+        // Every row of the table, and nothing else, is a topic of the bag.
+        let in_bag: Vec<(&str, &str)> =
+            written.iter().map(|(t, ty, _)| (&t[..], &ty[..])).collect();
+        let table: Vec<(String, String)> = OUTPUTS
+            .iter()
+            .map(|t| (expand_name(t.name, ns), t.full_type()))
+            .collect();
+        let table: Vec<(&str, &str)> = table.iter().map(|(t, ty)| (&t[..], &ty[..])).collect();
+        assert_eq!(in_bag, table);
     }
 }

@@ -1,5 +1,6 @@
-//! The plant's outputs as messages: one function per published type, no physics (everything
-//! is read from the model's [`State`] and [`Outputs`]).
+//! The plant's outputs as messages: one function per published message type but `Float64` and
+//! `Clock` (built in the table of `super::plant_topics`), no physics (everything is read from
+//! the model's [`State`] and [`Outputs`]).
 
 use crate::model::{Limits, Outputs, Params, Pedals, State};
 
@@ -140,30 +141,6 @@ pub fn battery_state(
         cell_temperature: vec![f32::NAN; b.cells_series as usize],
         location: "traction_pack".into(),
         serial_number: String::new(),
-    }
-}
-
-/// The `std_msgs/Float64` topics' values in ROS conventions (motor speed in rad/s, battery
-/// current negative when discharging). One function, so the live plant and offline bags publish
-/// the same numbers.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scalars {
-    pub speed_mps: f64,
-    pub motor_torque_nm: f64,
-    pub motor_speed_radps: f64,
-    pub battery_voltage_v: f64,
-    pub battery_current_a: f64,
-    pub battery_soc: f64,
-}
-
-pub fn scalars(state: &State, out: &Outputs) -> Scalars {
-    Scalars {
-        speed_mps: state.speed_mps,
-        motor_torque_nm: out.motor_torque_nm,
-        motor_speed_radps: out.motor_speed_rpm * std::f64::consts::PI / 30.0,
-        battery_voltage_v: out.battery.pack_voltage_v,
-        battery_current_a: -out.battery.pack_current_a,
-        battery_soc: state.battery.soc,
     }
 }
 
