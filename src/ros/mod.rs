@@ -10,7 +10,8 @@
 //! - [`params`]: each node's parameter table (typed, described, ranged), validated as a whole on
 //!   every change; [`param_services`]: the parameter services answered from it.
 //! - [`safety`]: command validation, counting and the timeout.
-//! - [`plant_topics`]: the names and types of the topics the plant publishes.
+//! - [`plant_topics`]: the plant I/O table: each topic the plant publishes with its type and
+//!   message, and the writer sets (DDS, bag) that walk it.
 //! - [`plant_bag`]: those topics and their messages written into a bag (offline runs, recorder).
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).

@@ -1,5 +1,5 @@
 //! The plant I/O table: every topic `vehicle_plant` publishes, declared once (below, in
-//! [`plant_outputs!`]) with its name, its message type and how its message is built from a step.
+//! `plant_outputs!`) with its name, its message type and how its message is built from a step.
 //! The node ([`super::plant`]), offline bags ([`super::plant_bag`]) and `fleet` all walk this
 //! table through [`OutputWriters`], so that a renamed or added topic reaches all three. Names are
 //! relative (a namespace applies), except the absolute `/clock`.
@@ -268,7 +268,9 @@ impl OutputWriters<Dds> {
         Ok(writers)
     }
 
-    /// Replace the writers that `which` picks (by position) by new ones on the same topics.
+    /// Replace the writers that `which` picks (by position) by new ones on the same topics. The
+    /// old writer (and the samples its readers had not acknowledged) goes; every reader matches
+    /// the new one, the driver at once, as a new writer on a known topic.
     pub fn renew<W: MakeWriter>(
         &mut self,
         make: &mut W,
