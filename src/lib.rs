@@ -9,10 +9,12 @@
 //! - [`autoware`]: the adapter that puts the plant under an Autoware graph, with its kinematic
 //!   lateral model and the pedal maps.
 //! - [`trace`]: a run as time series; [`plot`] and [`report`] turn it into figures and a page.
+//! - [`error`]: how errors are reported (typed per area; `anyhow` only in the binaries).
 
 pub mod autoware;
 pub mod bag;
 pub mod compare;
+pub mod error;
 pub mod fuzzing;
 pub mod measured;
 pub mod plot;

@@ -10,11 +10,10 @@
 //! speed at which every row is still distinct.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::io;
+use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context as _};
-
-use crate::model::{self, Caches, Inputs, Params, State};
+use crate::model::{self, Caches, Inputs, ParamError, Params, State};
 
 /// Pedal rows of both maps: 0, 0.1, …, 1.
 pub const PEDAL_ROWS: usize = 11;
@@ -42,6 +41,89 @@ impl Pedal {
             Pedal::Brake => "brake_map.csv",
         }
     }
+}
+
+/// Two neighbouring rows of a map that are not strictly monotonic in one column: the map the
+/// converter would refuse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{}: at {speed_mps:.2} m/s pedal {:.1} and {:.1} give {:.4} and {:.4} m/s²: the converter \
+     needs every row strictly {} (the motor's envelope, not the pedal, sets the torque there)",
+    pedal.file_name(),
+    pedals[0],
+    pedals[1],
+    accels_mps2[0],
+    accels_mps2[1],
+    match pedal {
+        Pedal::Accelerator => "above the one before",
+        Pedal::Brake => "below the one before",
+    }
+)]
+pub struct RowsNotStrict {
+    pub pedal: Pedal,
+    pub speed_mps: f64,
+    /// The two pedal values, in row order.
+    pub pedals: [f64; 2],
+    /// Their accelerations at `speed_mps`.
+    pub accels_mps2: [f64; 2],
+}
+
+/// Maps that cannot be computed, read or written: the file, line, flag or rows at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum MapsError {
+    /// The vehicle at the SOC asked for is refused by the model.
+    #[error("--soc {soc}")]
+    Soc {
+        soc: f64,
+        #[source]
+        source: ParamError,
+    },
+    #[error("--max-speed-kmh {max_speed_kmh}: must be at least {COLUMN_STEP_KMH}")]
+    MaxSpeed { max_speed_kmh: f64 },
+    #[error(
+        "no accelerator map: already at {COLUMN_STEP_KMH} km/h two pedal rows give the same acceleration"
+    )]
+    NoAcceleratorMap,
+    #[error(transparent)]
+    NotStrict(#[from] RowsNotStrict),
+    #[error("{file}: empty map")]
+    Empty { file: String },
+    #[error("{file}: line {line}: `{cell}` is not a finite number")]
+    NotANumber {
+        file: String,
+        line: usize,
+        cell: String,
+    },
+    #[error("{file}: line 1: the speeds must be one or more ascending numbers")]
+    Speeds { file: String },
+    #[error("{file}: line {line}: {cells} cells, the header has {header_cells}")]
+    RowLength {
+        file: String,
+        line: usize,
+        cells: usize,
+        header_cells: usize,
+    },
+    #[error("{file}: the pedal values (first column) must be two or more ascending numbers")]
+    Pedals { file: String },
+    /// A map read from `file` that the converter would refuse.
+    #[error("{file}")]
+    RefusedFile {
+        file: String,
+        #[source]
+        source: RowsNotStrict,
+    },
+    #[error("cannot create {}", dir.display())]
+    CreateDir {
+        dir: PathBuf,
+        #[source]
+        source: io::Error,
+    },
+    #[error("cannot write {}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: io::Error,
+    },
 }
 
 /// One map: `cells_mps2[row][column]` is the acceleration at pedal `pedals[row]` and speed
@@ -75,11 +157,12 @@ pub fn acceleration_mps2(flat: &Params, pedal: Pedal, value: f64, speed_mps: f64
 }
 
 /// `params` on flat ground starting at `soc`: what the cells are computed with.
-pub fn flat_at_soc(params: &Params, soc: f64) -> anyhow::Result<Params> {
+pub fn flat_at_soc(params: &Params, soc: f64) -> Result<Params, MapsError> {
     let mut flat = params.clone();
     flat.road.grade_deg = 0.0;
     flat.battery.soc_initial = soc;
-    flat.validate().map_err(|e| anyhow!("--soc {soc}: {e}"))?;
+    flat.validate()
+        .map_err(|source| MapsError::Soc { soc, source })?;
     Ok(flat)
 }
 
@@ -125,7 +208,7 @@ impl PedalMap {
 
     /// The converter's check: rows strictly monotonic in every column, or the first column and
     /// rows that are not.
-    pub fn validate(&self) -> anyhow::Result<()> {
+    pub fn validate(&self) -> Result<(), RowsNotStrict> {
         for (j, &v) in self.speeds_mps.iter().enumerate() {
             let column: Vec<f64> = self.cells_mps2.iter().map(|r| r[j]).collect();
             if !column_is_strict(self.pedal, &column) {
@@ -133,20 +216,12 @@ impl PedalMap {
                     .windows(2)
                     .position(|w| !column_is_strict(self.pedal, w))
                     .unwrap_or(0);
-                bail!(
-                    "{}: at {:.2} m/s pedal {:.1} and {:.1} give {:.4} and {:.4} m/s²: the converter \
-                     needs every row strictly {} (the motor's envelope, not the pedal, sets the torque there)",
-                    self.pedal.file_name(),
-                    v,
-                    self.pedals[r],
-                    self.pedals[r + 1],
-                    column[r],
-                    column[r + 1],
-                    match self.pedal {
-                        Pedal::Accelerator => "above the one before",
-                        Pedal::Brake => "below the one before",
-                    }
-                );
+                return Err(RowsNotStrict {
+                    pedal: self.pedal,
+                    speed_mps: v,
+                    pedals: [self.pedals[r], self.pedals[r + 1]],
+                    accels_mps2: [column[r], column[r + 1]],
+                });
             }
         }
         Ok(())
@@ -171,49 +246,54 @@ impl PedalMap {
 
     /// Read a map in the converter's format (any name in the corner cell); `source` names the
     /// file in errors.
-    pub fn parse_csv(pedal: Pedal, text: &str, source: &str) -> anyhow::Result<Self> {
+    pub fn parse_csv(pedal: Pedal, text: &str, source: &str) -> Result<Self, MapsError> {
         let rows: Vec<Vec<&str>> = text
             .lines()
             .filter(|l| !l.trim().is_empty())
             .map(|l| l.split(',').map(str::trim).collect())
             .collect();
-        let number = |cell: &str, line: usize| -> anyhow::Result<f64> {
+        let file = || source.to_string();
+        let number = |cell: &str, line: usize| -> Result<f64, MapsError> {
             cell.parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| anyhow!("{source}: line {line}: `{cell}` is not a finite number"))
+                .ok_or_else(|| MapsError::NotANumber {
+                    file: file(),
+                    line,
+                    cell: cell.to_string(),
+                })
         };
-        let header = rows.first().ok_or_else(|| anyhow!("{source}: empty map"))?;
+        let header = rows
+            .first()
+            .ok_or_else(|| MapsError::Empty { file: file() })?;
         let speeds_mps = header[1..]
             .iter()
             .map(|c| number(c, 1))
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>, _>>()?;
         if speeds_mps.is_empty() || speeds_mps.windows(2).any(|w| w[1] <= w[0]) {
-            bail!("{source}: line 1: the speeds must be one or more ascending numbers");
+            return Err(MapsError::Speeds { file: file() });
         }
         let mut pedals = Vec::new();
         let mut cells_mps2 = Vec::new();
         for (i, row) in rows.iter().enumerate().skip(1) {
             if row.len() != header.len() {
-                bail!(
-                    "{source}: line {}: {} cells, the header has {}",
-                    i + 1,
-                    row.len(),
-                    header.len()
-                );
+                return Err(MapsError::RowLength {
+                    file: file(),
+                    line: i + 1,
+                    cells: row.len(),
+                    header_cells: header.len(),
+                });
             }
             pedals.push(number(row[0], i + 1)?);
             cells_mps2.push(
                 row[1..]
                     .iter()
                     .map(|c| number(c, i + 1))
-                    .collect::<anyhow::Result<Vec<_>>>()?,
+                    .collect::<Result<Vec<_>, _>>()?,
             );
         }
         if pedals.len() < 2 || pedals.windows(2).any(|w| w[1] <= w[0]) {
-            bail!(
-                "{source}: the pedal values (first column) must be two or more ascending numbers"
-            );
+            return Err(MapsError::Pedals { file: file() });
         }
         let map = Self {
             pedal,
@@ -221,7 +301,10 @@ impl PedalMap {
             pedals,
             cells_mps2,
         };
-        map.validate().with_context(|| source.to_string())?;
+        map.validate().map_err(|rows| MapsError::RefusedFile {
+            file: file(),
+            source: rows,
+        })?;
         Ok(map)
     }
 
@@ -296,13 +379,17 @@ impl PedalMaps {
     /// Columns every [`COLUMN_STEP_KMH`] from 0 up to `max_speed_kmh`, or (`None`) up to the
     /// fastest at which the accelerator map is still valid. An explicit speed that makes either
     /// map invalid is an error naming the speed and rows.
-    pub fn compute(params: &Params, soc: f64, max_speed_kmh: Option<f64>) -> anyhow::Result<Self> {
+    pub fn compute(
+        params: &Params,
+        soc: f64,
+        max_speed_kmh: Option<f64>,
+    ) -> Result<Self, MapsError> {
         let flat = flat_at_soc(params, soc)?;
         let kmh = |i: usize| i as f64 * COLUMN_STEP_KMH;
         let speeds_mps: Vec<f64> = match max_speed_kmh {
             Some(max) => {
                 if !(max.is_finite() && max >= COLUMN_STEP_KMH) {
-                    bail!("--max-speed-kmh {max}: must be at least {COLUMN_STEP_KMH}");
+                    return Err(MapsError::MaxSpeed { max_speed_kmh: max });
                 }
                 (0..)
                     .map(kmh)
@@ -326,9 +413,7 @@ impl PedalMaps {
                     speeds.push(v);
                 }
                 if speeds.len() < 2 {
-                    bail!(
-                        "no accelerator map: already at {COLUMN_STEP_KMH} km/h two pedal rows give the same acceleration"
-                    );
+                    return Err(MapsError::NoAcceleratorMap);
                 }
                 speeds
             }
@@ -344,16 +429,23 @@ impl PedalMaps {
 
     /// Write `accel_map.csv` and `brake_map.csv` into `dir` (created if missing). Each file is
     /// written whole through a temporary name, so a failure leaves no half-written map.
-    pub fn write(&self, dir: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, MapsError> {
+        std::fs::create_dir_all(dir).map_err(|source| MapsError::CreateDir {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
         let mut written = Vec::new();
         for map in [&self.accel, &self.brake] {
             let path = dir.join(map.pedal.file_name());
             let tmp = dir.join(format!(".{}.tmp", map.pedal.file_name()));
-            std::fs::write(&tmp, map.to_csv())
-                .with_context(|| format!("cannot write {}", tmp.display()))?;
-            std::fs::rename(&tmp, &path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            std::fs::write(&tmp, map.to_csv()).map_err(|source| MapsError::Write {
+                path: tmp.clone(),
+                source,
+            })?;
+            std::fs::rename(&tmp, &path).map_err(|source| MapsError::Write {
+                path: path.clone(),
+                source,
+            })?;
             written.push(path);
         }
         Ok(written)
@@ -381,6 +473,7 @@ impl PedalMaps {
 mod tests {
     use super::*;
     use crate::config;
+    use crate::error::chain;
 
     fn safari() -> Params {
         config::load(None, "vehicle_plant", &[]).unwrap()
@@ -478,6 +571,34 @@ mod tests {
         );
         let err = PedalMap::parse_csv(Pedal::Accelerator, "default,0,1\n0,0,0\n1,0,1\n", "a.csv")
             .unwrap_err();
-        assert!(format!("{err:#}").contains("strictly"), "{err:#}");
+        assert_eq!(
+            chain(&err),
+            "a.csv: accel_map.csv: at 0.00 m/s pedal 0.0 and 1.0 give 0.0000 and 0.0000 m/s²: \
+             the converter needs every row strictly above the one before (the motor's envelope, \
+             not the pedal, sets the torque there)"
+        );
+    }
+
+    #[test]
+    fn a_map_that_cannot_be_written_names_the_path() {
+        let p = safari();
+        let maps = PedalMaps::compute(&p, p.battery.soc_initial, None).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("not_a_dir");
+        std::fs::write(&file, "").unwrap();
+        let err = maps.write(&file).unwrap_err();
+        assert!(matches!(err, MapsError::CreateDir { .. }), "{err:?}");
+        assert!(
+            chain(&err).starts_with(&format!("cannot create {}: ", file.display())),
+            "{}",
+            chain(&err)
+        );
+    }
+
+    #[test]
+    fn an_soc_the_model_refuses_is_named_with_the_key() {
+        let err = flat_at_soc(&safari(), 1.5).unwrap_err();
+        let text = chain(&err);
+        assert!(text.starts_with("--soc 1.5: battery.soc_initial"), "{text}");
     }
 }

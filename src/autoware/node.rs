@@ -16,6 +16,7 @@ use crate::ros::msgs::{
     TwistWithCovariance, Vector3, VehicleState,
 };
 use crate::ros::node::{shutdown_signal, NodeDoc, RosNode, TopicDoc};
+use crate::ros::node_error::NodeError;
 use crate::ros::params::{node_parameters, ParamTable, Range};
 use crate::ros::plant_topics::{self, Topic};
 use crate::route::Route;
@@ -23,10 +24,19 @@ use crate::sim::ns_to_s;
 
 use super::control::{check_actuation, check_control, Adapter, Decision, Gear, Tuning};
 use super::lateral::{self, Kinematics, SteeringParams};
-use super::maps::PedalMaps;
+use super::maps::{MapsError, PedalMaps};
 use super::msgs::*;
 
 pub const NAME: &str = "autoware_interface";
+
+/// What stops the adapter: what stops any node, or feed-forward maps the model cannot give.
+#[derive(Debug, thiserror::Error)]
+pub enum AdapterError {
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    #[error(transparent)]
+    Maps(#[from] MapsError),
+}
 
 /// The topics, as the planning simulator's launch file remaps them (absolute: Autoware's graph
 /// has no namespace per vehicle), and the plant's (relative, so `__ns` puts the pair anywhere).
@@ -146,7 +156,7 @@ struct Outputs {
 }
 
 impl Outputs {
-    fn new(node: &mut RosNode) -> anyhow::Result<Self> {
+    fn new(node: &mut RosNode) -> Result<Self, NodeError> {
         Ok(Self {
             tf: node.publisher(topics::TF)?,
             odometry: node.publisher(topics::KINEMATIC_STATE)?,
@@ -326,7 +336,7 @@ fn grade_rad(model: &Params, route: Option<&Route>, distance_m: f64) -> f64 {
     model.road.grade_deg.to_radians() + route.map_or(0.0, |r| r.grade_rad_at_distance(distance_m))
 }
 
-pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
+pub async fn run(mut node: RosNode) -> Result<(), AdapterError> {
     let params = node.params.clone();
     let mut own: AutowareParams = params.node();
     let lockstep = own.lockstep;
@@ -334,7 +344,7 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     let route = if own.route.is_empty() {
         None
     } else {
-        Some(Route::load(std::path::Path::new(&own.route))?)
+        Some(Route::load(std::path::Path::new(&own.route)).map_err(NodeError::Cycle)?)
     };
     let tuning = |p: &AutowareParams| Tuning {
         command_timeout_ns: (p.command_timeout_s * 1e9).round() as u64,

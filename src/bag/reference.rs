@@ -3,21 +3,66 @@
 //! recorded test drive can be driven again offline or replayed into the graph.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context as _};
-
-use crate::cycle::Cycle;
-use ev_bag::Bag;
+use crate::cycle::{Cycle, CycleError};
+use ev_bag::{Bag, BagError};
 use ev_msgs::{Float64, RosType, VehicleState};
 
 fn type_of<M: RosType>() -> String {
     format!("{}/msg/{}", M::PACKAGE, M::NAME)
 }
 
+/// A bag that holds no speed trace to drive: the bag, the topic and what was found instead.
+#[derive(Debug, thiserror::Error)]
+pub enum ReferenceError {
+    /// The bag itself cannot be read.
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    #[error("{}: no topic `{wanted}` (topics: {})", dir.display(), topics.join(", "))]
+    NoTopic {
+        dir: PathBuf,
+        wanted: String,
+        topics: Vec<String>,
+    },
+    #[error("{}: `{wanted}` is ambiguous ({}); give the full name", dir.display(), matches.join(", "))]
+    Ambiguous {
+        dir: PathBuf,
+        wanted: String,
+        matches: Vec<String>,
+    },
+    #[error(
+        "{}: no speed topic (a {} reference_speed or a {}) among {}",
+        dir.display(),
+        type_of::<Float64>(),
+        type_of::<VehicleState>(),
+        topics.join(", ")
+    )]
+    NoSpeedTopic { dir: PathBuf, topics: Vec<String> },
+    #[error(
+        "{topic} is {type_name}; a speed topic is {} or {}",
+        type_of::<Float64>(),
+        type_of::<VehicleState>()
+    )]
+    NotSpeed { topic: String, type_name: String },
+    #[error("{topic} is {type_name}, not {}", type_of::<VehicleState>())]
+    NotVehicleState { topic: String, type_name: String },
+    /// The samples read, refused as a CSV cycle would be (`trace`: `DIR:TOPIC`).
+    #[error("{trace}: not a usable speed trace")]
+    Trace {
+        trace: String,
+        #[source]
+        source: CycleError,
+    },
+}
+
+fn topics(bag: &Bag) -> Vec<String> {
+    bag.topics().map(str::to_string).collect()
+}
+
 /// The bag topic `wanted` names: itself, `/wanted`, or the one topic ending in `/wanted` (a
 /// recording under a namespace).
-pub fn resolve_topic<'a>(bag: &'a Bag, wanted: &str) -> anyhow::Result<&'a str> {
+pub fn resolve_topic<'a>(bag: &'a Bag, wanted: &str) -> Result<&'a str, ReferenceError> {
     let absolute = if wanted.starts_with('/') {
         wanted.to_string()
     } else {
@@ -30,23 +75,23 @@ pub fn resolve_topic<'a>(bag: &'a Bag, wanted: &str) -> anyhow::Result<&'a str> 
     let matches: Vec<&str> = bag.topics().filter(|t| t.ends_with(&suffix)).collect();
     match matches.as_slice() {
         [one] => Ok(one),
-        [] => bail!(
-            "{}: no topic `{wanted}` (topics: {})",
-            bag.dir.display(),
-            bag.topics().collect::<Vec<_>>().join(", ")
-        ),
-        many => bail!(
-            "{}: `{wanted}` is ambiguous ({}); give the full name",
-            bag.dir.display(),
-            many.join(", ")
-        ),
+        [] => Err(ReferenceError::NoTopic {
+            dir: bag.dir.clone(),
+            wanted: wanted.to_string(),
+            topics: topics(bag),
+        }),
+        many => Err(ReferenceError::Ambiguous {
+            dir: bag.dir.clone(),
+            wanted: wanted.to_string(),
+            matches: many.iter().map(|t| t.to_string()).collect(),
+        }),
     }
 }
 
 /// The speed topic to drive: `wanted`, or with none the bag's `reference_speed` (Float64) if
 /// it has one, else its first `ev_plant/VehicleState` topic — what `simulate --bag` and the
 /// plant's recordings carry.
-pub fn speed_topic(bag: &Bag, wanted: Option<&str>) -> anyhow::Result<String> {
+pub fn speed_topic(bag: &Bag, wanted: Option<&str>) -> Result<String, ReferenceError> {
     if let Some(wanted) = wanted.filter(|w| !w.is_empty()) {
         return Ok(resolve_topic(bag, wanted)?.to_string());
     }
@@ -58,24 +103,24 @@ pub fn speed_topic(bag: &Bag, wanted: Option<&str>) -> anyhow::Result<String> {
     };
     of_type(&float, "/reference_speed")
         .or_else(|| of_type(&state, ""))
-        .with_context(|| {
-            format!(
-                "{}: no speed topic (a {float} reference_speed or a {state}) among {}",
-                bag.dir.display(),
-                bag.topics().collect::<Vec<_>>().join(", ")
-            )
+        .ok_or_else(|| ReferenceError::NoSpeedTopic {
+            dir: bag.dir.clone(),
+            topics: topics(bag),
         })
 }
 
 /// The samples `(t_ns, speed_mps)` of the speed topic ([`speed_topic`]) in the bag at `dir`,
 /// in time order, with the topic's name.
-pub fn speed_samples(dir: &Path, topic: Option<&str>) -> anyhow::Result<(String, Vec<(u64, f64)>)> {
+pub fn speed_samples(
+    dir: &Path,
+    topic: Option<&str>,
+) -> Result<(String, Vec<(u64, f64)>), ReferenceError> {
     let bag = Bag::open(dir)?;
     let topic = speed_topic(&bag, topic)?;
     let type_name = bag.topic_type(&topic).unwrap_or_default().to_string();
     let (float, state) = (type_of::<Float64>(), type_of::<VehicleState>());
     if type_name != float && type_name != state {
-        bail!("{topic} is {type_name}; a speed topic is {float} or {state}");
+        return Err(ReferenceError::NotSpeed { topic, type_name });
     }
     let mut samples = Vec::new();
     bag.visit(&mut |m| {
@@ -98,7 +143,7 @@ pub fn speed_samples(dir: &Path, topic: Option<&str>) -> anyhow::Result<(String,
 /// distinct time (the last one when a time repeats, as a republished state does). The cycle
 /// is checked as a CSV cycle is (finite, non-negative speed, at least two samples). Its name
 /// ends with the topic it was read from.
-pub fn load_cycle(dir: &Path, topic: Option<&str>) -> anyhow::Result<Cycle> {
+pub fn load_cycle(dir: &Path, topic: Option<&str>) -> Result<Cycle, ReferenceError> {
     let (topic, samples) = speed_samples(dir, topic)?;
     let origin = samples.first().map_or(0, |&(t, _)| t);
     let mut csv = String::from("time_s,speed_mps\n");
@@ -119,9 +164,9 @@ pub fn load_cycle(dir: &Path, topic: Option<&str>) -> anyhow::Result<Cycle> {
         writeln!(csv, "{}.{:09},{v}", dt / 1_000_000_000, dt % 1_000_000_000)
             .expect("write to String");
     }
-    let source = format!("{}:{topic}", dir.display());
-    let mut cycle = Cycle::parse_csv(&csv, &source)
-        .with_context(|| format!("{source}: not a usable speed trace"))?;
+    let trace = format!("{}:{topic}", dir.display());
+    let mut cycle =
+        Cycle::parse_csv(&csv, &trace).map_err(|source| ReferenceError::Trace { trace, source })?;
     cycle.name = format!(
         "{}{}",
         dir.file_name().unwrap_or_default().to_string_lossy(),
@@ -132,12 +177,15 @@ pub fn load_cycle(dir: &Path, topic: Option<&str>) -> anyhow::Result<Cycle> {
 
 /// Every `ev_plant/VehicleState` of `topic` in the bag at `dir`, in stamp order: a recorded
 /// drive as measured data (`ev_plant compare --measured BAG`).
-pub fn vehicle_states(dir: &Path, topic: &str) -> anyhow::Result<(String, Vec<VehicleState>)> {
+pub fn vehicle_states(
+    dir: &Path,
+    topic: &str,
+) -> Result<(String, Vec<VehicleState>), ReferenceError> {
     let bag = Bag::open(dir)?;
     let topic = resolve_topic(&bag, topic)?.to_string();
     let type_name = bag.topic_type(&topic).unwrap_or_default().to_string();
     if type_name != type_of::<VehicleState>() {
-        bail!("{topic} is {type_name}, not {}", type_of::<VehicleState>());
+        return Err(ReferenceError::NotVehicleState { topic, type_name });
     }
     let mut states = Vec::new();
     bag.visit(&mut |m| {
@@ -150,4 +198,101 @@ pub fn vehicle_states(dir: &Path, topic: &str) -> anyhow::Result<(String, Vec<Ve
     // A republished state (lockstep waiting) repeats its stamp: keep one.
     states.dedup_by_key(|s| s.header.stamp.to_ns());
     Ok((topic, states))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bag::{BagWriter, WriterOptions};
+    use crate::error::chain;
+    use ev_msgs::Odometry;
+
+    /// A bag in `dir` with one reference speed at t = 0 on each of `speed_topics` and an
+    /// odometry message on `/odom`.
+    fn bag(dir: &Path, speed_topics: &[&str]) {
+        let mut writer = BagWriter::create(dir, WriterOptions::default()).unwrap();
+        for name in speed_topics {
+            let topic = writer.add_topic::<Float64>(name).unwrap();
+            writer.write(topic, 0, &Float64 { data: 1.0 }).unwrap();
+        }
+        let odom = writer.add_topic::<Odometry>("/odom").unwrap();
+        writer.write(odom, 0, &Odometry::default()).unwrap();
+        writer.finish().unwrap();
+    }
+
+    #[test]
+    fn a_topic_the_bag_lacks_or_has_twice_is_named_with_the_bag_and_its_topics() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("cars");
+        bag(&dir, &["/car1/reference_speed", "/car2/reference_speed"]);
+        let bag = Bag::open(&dir).unwrap();
+        let err = resolve_topic(&bag, "speed").unwrap_err();
+        assert!(matches!(err, ReferenceError::NoTopic { .. }), "{err:?}");
+        let text = err.to_string();
+        assert!(
+            text.starts_with(&format!("{}: no topic `speed` (topics: ", dir.display()))
+                && ["/car1/reference_speed", "/car2/reference_speed", "/odom"]
+                    .iter()
+                    .all(|t| text.contains(t)),
+            "{text}"
+        );
+        assert_eq!(
+            resolve_topic(&bag, "reference_speed")
+                .unwrap_err()
+                .to_string(),
+            format!(
+                "{}: `reference_speed` is ambiguous (/car1/reference_speed, /car2/reference_speed); \
+                 give the full name",
+                dir.display()
+            )
+        );
+    }
+
+    #[test]
+    fn a_topic_of_the_wrong_type_is_named_with_its_type() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("odom");
+        bag(&dir, &[]);
+        assert_eq!(
+            speed_samples(&dir, Some("odom")).unwrap_err().to_string(),
+            "/odom is nav_msgs/msg/Odometry; a speed topic is std_msgs/msg/Float64 or \
+             ev_plant/msg/VehicleState"
+        );
+        assert_eq!(
+            vehicle_states(&dir, "odom").unwrap_err().to_string(),
+            "/odom is nav_msgs/msg/Odometry, not ev_plant/msg/VehicleState"
+        );
+        assert_eq!(
+            speed_samples(&dir, None).unwrap_err().to_string(),
+            format!(
+                "{}: no speed topic (a std_msgs/msg/Float64 reference_speed or a \
+                 ev_plant/msg/VehicleState) among /odom",
+                dir.display()
+            )
+        );
+    }
+
+    #[test]
+    fn a_trace_too_short_for_a_cycle_names_the_bag_topic_and_the_reason() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("short");
+        bag(&dir, &["/reference_speed"]);
+        let err = load_cycle(&dir, None).unwrap_err();
+        assert!(matches!(err, ReferenceError::Trace { .. }), "{err:?}");
+        let trace = format!("{}:/reference_speed", dir.display());
+        let text = chain(&err);
+        assert!(
+            text.starts_with(&format!("{trace}: not a usable speed trace: {trace}: "))
+                && text.contains("at least 2"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_directory_that_is_no_bag_is_the_bag_error() {
+        let tmp = tempfile::tempdir().unwrap();
+        let err = load_cycle(&tmp.path().join("none"), None).unwrap_err();
+        assert!(matches!(err, ReferenceError::Bag(_)), "{err:?}");
+        assert!(chain(&err).contains("none"), "{}", chain(&err));
+    }
 }

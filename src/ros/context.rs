@@ -17,6 +17,7 @@ use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::Context;
 
 use super::args::RosEnv;
+use super::node_error::NodeError;
 use super::security::{self, Plan};
 
 /// How long a new participant waits before its first endpoint exists. RustDDS sends the first
@@ -33,34 +34,31 @@ pub const FIRST_ANNOUNCEMENT_WAIT: Duration = Duration::from_millis(500);
 
 /// A ROS context for `env`; `enclave` is the `--enclave` argument. The plan says whether it is
 /// secured (the caller logs it: a Permissive fallback deserves a warning).
-pub fn create(env: &RosEnv, enclave: Option<&str>) -> anyhow::Result<(Context, Plan)> {
+pub fn create(env: &RosEnv, enclave: Option<&str>) -> Result<(Context, Plan), NodeError> {
     // Idempotent: a process that creates several contexts keeps the first logger.
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("off"))
         .try_init();
     let plan = security::plan(&env.security, enclave, security::BUILT_WITH_SECURITY)
-        .map_err(|reason| anyhow::anyhow!("DDS Security: {reason}"))?;
+        .map_err(|refusal| NodeError::Security { refusal })?;
     let mut builder = DomainParticipantBuilder::new(env.domain_id);
     if env.localhost_only {
         builder = builder.with_only_networks([Ipv4Addr::LOCALHOST]);
     }
-    let what = match &plan {
-        Plan::Secured { enclave, dir } => {
-            builder = secure(builder, dir);
-            format!(
-                "the secured DDS participant (enclave {enclave}, {})",
-                dir.display()
-            )
-        }
-        Plan::Off | Plan::Fallback { .. } => "the DDS participant".to_string(),
-    };
+    if let Plan::Secured { dir, .. } = &plan {
+        builder = secure(builder, dir);
+    }
     // RustDDS checks the certificates, signatures and permissions here; its error says which.
-    let participant = builder
-        .build()
-        .map_err(|e| anyhow::anyhow!("cannot create {what}: {e:?}"))?;
+    let participant = builder.build().map_err(|source| match &plan {
+        Plan::Secured { enclave, dir } => NodeError::SecuredParticipant {
+            enclave: enclave.clone(),
+            dir: dir.clone(),
+            source,
+        },
+        Plan::Off | Plan::Fallback { .. } => NodeError::Participant { source },
+    })?;
     // The context creates the first endpoints (ros_discovery_info and others).
     std::thread::sleep(FIRST_ANNOUNCEMENT_WAIT);
-    let context = Context::from_domain_participant(participant)
-        .map_err(|e| anyhow::anyhow!("cannot create the ROS context: {e:?}"))?;
+    let context = Context::from_domain_participant(participant).map_err(NodeError::Context)?;
     Ok((context, plan))
 }
 

@@ -23,6 +23,7 @@ use super::clock::{CycleClock, Ticker};
 use super::msgs::{Clock, Float64};
 use super::node::{shutdown_signal, RosNode};
 use super::node::{NodeDoc, TopicDoc};
+use super::node_error::NodeError;
 use super::params::{node_parameters, ParamTable, Range};
 use super::plant_topics::Topic;
 
@@ -67,16 +68,19 @@ pub fn doc() -> NodeDoc {
 }
 
 /// The cycle to publish: a bag's speed topic when `bag` is set, else `cycle`.
-fn load_cycle(own: &DriveCycleParams) -> anyhow::Result<Cycle> {
+fn load_cycle(own: &DriveCycleParams) -> Result<Cycle, NodeError> {
     if own.bag.is_empty() {
         Ok(Cycle::load(&own.cycle)?)
     } else {
         // The cycle's name says which topic it is (logged at start).
-        crate::bag::reference::load_cycle(std::path::Path::new(&own.bag), Some(&own.bag_topic))
+        Ok(crate::bag::reference::load_cycle(
+            std::path::Path::new(&own.bag),
+            Some(&own.bag_topic),
+        )?)
     }
 }
 
-pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
+pub async fn run(mut node: RosNode) -> Result<(), NodeError> {
     let own: DriveCycleParams = node.params.node();
     let mut cycle = CycleClock::new(load_cycle(&own)?, own.r#loop);
     let publisher = node.publisher::<Float64>(REFERENCE_SPEED.name)?;
@@ -149,4 +153,45 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         "stopping ({reason}): {published} references published, {refused} refused"
     ));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bag::reference::ReferenceError;
+    use crate::error::chain;
+
+    #[test]
+    fn a_missing_cycle_file_is_named_with_the_built_in_names() {
+        let own = DriveCycleParams {
+            cycle: "no_such_dir/cycle.csv".into(),
+            ..DriveCycleParams::default()
+        };
+        let err = load_cycle(&own).unwrap_err();
+        assert!(matches!(err, NodeError::Cycle(_)), "{err:?}");
+        let text = chain(&err);
+        assert!(
+            text.starts_with("no_such_dir/cycle.csv: not a built-in cycle (")
+                && text.contains("wltc_class3b"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_missing_bag_is_named_instead_of_the_cycle() {
+        let own = DriveCycleParams {
+            bag: "no_such_dir/bag".into(),
+            ..DriveCycleParams::default()
+        };
+        let err = load_cycle(&own).unwrap_err();
+        assert!(
+            matches!(err, NodeError::Reference(ReferenceError::Bag(_))),
+            "{err:?}"
+        );
+        assert!(
+            chain(&err).starts_with("no_such_dir/bag"),
+            "{}",
+            chain(&err)
+        );
+    }
 }

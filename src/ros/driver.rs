@@ -18,6 +18,7 @@ use super::clock::{Answer, Answered, CycleClock};
 use super::msgs::{DriverCommand, Float64, Header, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
 use super::node::{NodeDoc, TopicDoc};
+use super::node_error::NodeError;
 use super::params::{node_parameters, ParamTable, Range};
 use super::plant_topics::{Topic, STATE};
 use super::safety::check_reference;
@@ -64,7 +65,7 @@ pub fn doc() -> NodeDoc {
 const REFERENCE_SPEED: Topic<Float64> = Topic::new("reference_speed");
 const CMD_DRIVER: Topic<DriverCommand> = Topic::new("cmd/driver");
 
-pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
+pub async fn run(mut node: RosNode) -> Result<(), NodeError> {
     let params = node.params.clone();
     let own: DriverParams = params.node();
     let dt_s = 1.0 / own.rate_hz;

@@ -15,7 +15,7 @@
 //! - [`report`]: model outputs as messages.
 //! - [`limits`]: battery-limit events as log lines (once per event).
 //! - [`stall`]: replacing a writer that a frozen reliable subscriber has wedged.
-//! - [`node`]: what every node does the same way.
+//! - [`node`]: what every node does the same way; [`node_error`]: what stops a node, as data.
 //! - [`plant`], [`driver`], [`drive_cycle`]: the nodes; [`operator`]: constant pedals and a
 //!   printout of the state (a scriptable test driver).
 
@@ -28,6 +28,7 @@ pub mod limits;
 // The messages, from the `ev_msgs` crate the bags use too (its `ros2` feature: publishable).
 pub use ev_msgs as msgs;
 pub mod node;
+pub mod node_error;
 pub mod operator;
 pub mod param_services;
 pub mod params;
@@ -38,6 +39,8 @@ pub mod report;
 pub mod safety;
 pub mod security;
 pub mod stall;
+
+pub use node_error::NodeError;
 
 /// Every node parameter of the nodes (model parameters excluded): what a shared parameter file
 /// may hold besides the model's keys.

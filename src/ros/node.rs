@@ -2,19 +2,22 @@
 //! and declare parameters, create the node on a loopback-capable participant, resolve topic
 //! names (namespace and remaps), log to rosout and stderr, run until Ctrl-C or SIGTERM.
 
+use std::error::Error;
 use std::future::Future;
 use std::process::ExitCode;
 
-use anyhow::{anyhow, Context as _};
 use ros2_client::log::LogLevel;
 use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
 use ros2_client::{
     Message, Name, Node, NodeName, NodeOptions, Publisher, RosoutRaw, Spinner, Subscription,
 };
 
+use crate::error::chain;
+
 use super::args::{resolve_topic, Remap, RosArgs, RosEnv};
 use super::context;
 use super::msgs::RosType;
+use super::node_error::NodeError;
 use super::param_services::ParamServices;
 use super::params::{node_parameters, show, NodeParam, ParamHandle, ParamTable, Range};
 use super::plant_topics::GraphTopic;
@@ -191,11 +194,14 @@ fn parse_level(text: &str) -> Option<LogLevel> {
 impl RosNode {
     /// Create the node `default_name` (unless `__node` renames it) with its parameters
     /// `specs` (plus the model's when `with_model`).
-    pub fn create(doc: &NodeDoc, args: RosArgs) -> anyhow::Result<(Self, Spinner, ParamServices)> {
+    pub fn create(
+        doc: &NodeDoc,
+        args: RosArgs,
+    ) -> Result<(Self, Spinner, ParamServices), NodeError> {
         if let Some(extra) = args.other.first() {
-            return Err(anyhow!(
-                "unexpected argument `{extra}`: this node takes --help or --ros-args (-p, --params-file, -r)"
-            ));
+            return Err(NodeError::UnexpectedArgument {
+                argument: extra.clone(),
+            });
         }
         let default_name = doc.name;
         let with_model = doc.with_model;
@@ -205,16 +211,19 @@ impl RosNode {
             .clone()
             .unwrap_or_else(|| default_name.to_string());
         let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
-        let node_name = NodeName::new(&namespace, &name)
-            .map_err(|e| anyhow!("node name `{namespace}` / `{name}`: {e:?}"))?;
+        let node_name = NodeName::new(&namespace, &name).map_err(|source| NodeError::NodeName {
+            namespace: namespace.clone(),
+            name: name.clone(),
+            source,
+        })?;
         let fully_qualified = node_name.fully_qualified_name();
         let specs = doc.all_params();
         let foreign = super::node_parameter_names();
         let params =
             ParamHandle::resolve(specs, with_model, &foreign, &args.params, &fully_qualified)?;
         let min_level = match &args.log_level {
-            Some(text) => parse_level(text).ok_or_else(|| {
-                anyhow!("--log-level `{text}`: use debug, info, warn, error or fatal")
+            Some(text) => parse_level(text).ok_or_else(|| NodeError::LogLevel {
+                level: text.clone(),
             })?,
             None => LogLevel::Info,
         };
@@ -230,12 +239,18 @@ impl RosNode {
         );
         let mut node = context
             .new_node(node_name, options)
-            .map_err(|e| anyhow!("cannot create node {fully_qualified}: {e:?}"))?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
+            .map_err(|source| NodeError::Node {
+                node: fully_qualified.clone(),
+                source,
+            })?;
+        let spinner = node.spinner().map_err(NodeError::Spinner)?;
         let services = ParamServices::create(&mut node)?;
-        let depth = usize::try_from(params.node::<CommonParams>().qos_depth)?;
+        let depth = usize::try_from(params.node::<CommonParams>().qos_depth).map_err(|source| {
+            NodeError::IntParameter {
+                key: "qos_depth",
+                source,
+            }
+        })?;
         let remaps = args.remaps_for(&name).cloned().collect();
         let this = Self {
             node,
@@ -275,12 +290,15 @@ impl RosNode {
         &self,
         name: &str,
         qos: &QosProfile,
-    ) -> anyhow::Result<ros2_client::dds::rustdds::Topic> {
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
         let full = self.topic_name(name);
-        let parsed = Name::parse(&full).map_err(|e| anyhow!("topic name `{full}`: {e:?}"))?;
+        let parsed = parse_topic(&full)?;
         self.node
             .create_topic(&parsed, M::type_name(), qos)
-            .map_err(|e| anyhow!("cannot create topic {full}: {e:?}"))
+            .map_err(|source| NodeError::Topic {
+                topic: full,
+                source,
+            })
     }
 
     /// What `publish` does, for publishers created from now on, when the reliable send window is
@@ -292,7 +310,10 @@ impl RosNode {
             .reliability(Reliability::Reliable { when_full });
     }
 
-    pub fn publisher<M: Message + RosType>(&mut self, name: &str) -> anyhow::Result<Publisher<M>> {
+    pub fn publisher<M: Message + RosType>(
+        &mut self,
+        name: &str,
+    ) -> Result<Publisher<M>, NodeError> {
         let qos = self.qos.clone();
         self.publisher_with::<M>(name, qos)
     }
@@ -301,17 +322,20 @@ impl RosNode {
         &mut self,
         name: &str,
         qos: QosProfile,
-    ) -> anyhow::Result<Publisher<M>> {
+    ) -> Result<Publisher<M>, NodeError> {
         let topic = self.topic::<M>(name, &qos)?;
         self.node
             .create_publisher(&topic, Some(qos))
-            .map_err(|e| anyhow!("cannot publish {name}: {e:?}"))
+            .map_err(|source| NodeError::Publisher {
+                topic: name.to_string(),
+                source,
+            })
     }
 
     pub fn subscription<M: Message + RosType + 'static>(
         &mut self,
         name: &str,
-    ) -> anyhow::Result<Subscription<M>> {
+    ) -> Result<Subscription<M>, NodeError> {
         let qos = self.qos.clone();
         self.subscription_with::<M>(name, qos)
     }
@@ -320,11 +344,14 @@ impl RosNode {
         &mut self,
         name: &str,
         qos: QosProfile,
-    ) -> anyhow::Result<Subscription<M>> {
+    ) -> Result<Subscription<M>, NodeError> {
         let topic = self.topic::<M>(name, &qos)?;
         self.node
             .create_subscription(&topic, Some(qos))
-            .map_err(|e| anyhow!("cannot subscribe {name}: {e:?}"))
+            .map_err(|source| NodeError::Subscription {
+                topic: name.to_string(),
+                source,
+            })
     }
 
     /// Log to stderr and rosout, as rclpy formats it.
@@ -360,6 +387,14 @@ impl RosNode {
     }
 }
 
+/// A resolved topic name as ros2-client takes it; the error names the topic.
+fn parse_topic(full: &str) -> Result<Name, NodeError> {
+    Name::parse(full).map_err(|source| NodeError::TopicName {
+        topic: full.to_string(),
+        source,
+    })
+}
+
 /// Resolves on Ctrl-C (SIGINT) or SIGTERM, with the signal's name.
 pub async fn shutdown_signal() -> &'static str {
     #[cfg(unix)]
@@ -385,11 +420,13 @@ pub async fn shutdown_signal() -> &'static str {
 
 /// The `main` of every node executable: print `--help`, or create the node, spin it and serve its
 /// parameters, run `body` until it returns (normally on a signal), then stop the spinner and drop
-/// the node so that peers hear it leave.
-pub fn main<F, Fut>(doc: NodeDoc, body: F) -> ExitCode
+/// the node so that peers hear it leave. An error ends as one `[FATAL]` line: the error and its
+/// sources ([`chain`]), after the node's name when `body` failed.
+pub fn main<F, Fut, E>(doc: NodeDoc, body: F) -> ExitCode
 where
     F: FnOnce(RosNode) -> Fut,
-    Fut: Future<Output = anyhow::Result<()>>,
+    Fut: Future<Output = Result<(), E>>,
+    E: Error,
 {
     let name = doc.name;
     let args = match RosArgs::from_env() {
@@ -406,16 +443,15 @@ where
     let runtime = match tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .context("cannot start the async runtime")
     {
         Ok(rt) => rt,
         Err(e) => {
-            eprintln!("[FATAL] [{name}]: {e:#}");
+            eprintln!("[FATAL] [{name}]: {}", chain(&NodeError::Runtime(e)));
             return ExitCode::FAILURE;
         }
     };
     let result = runtime.block_on(async {
-        let (node, spinner, services) = RosNode::create(&doc, args)?;
+        let (node, spinner, services) = RosNode::create(&doc, args).map_err(|e| chain(&e))?;
         let spin = tokio::spawn(spinner.spin());
         let serve = tokio::spawn(services.serve(node.params.clone()));
         let name = node.name.clone();
@@ -424,13 +460,73 @@ where
         let _ = serve.await;
         spin.abort();
         let _ = spin.await;
-        result.map_err(|e| e.context(name))
+        result.map_err(|e| format!("{name}: {}", chain(&e)))
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[FATAL] [{name}]: {e:#}");
+        Err(text) => {
+            eprintln!("[FATAL] [{name}]: {text}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What creating a bare node with the command line `args` is refused with (each refusal
+    /// here comes before the node opens DDS).
+    fn refusal(args: &[&str]) -> String {
+        let doc = NodeDoc {
+            name: "test_node",
+            about: "",
+            params: Vec::new(),
+            with_model: false,
+            topics: Vec::new(),
+            example: "",
+        };
+        let parsed = RosArgs::parse(args.iter().copied()).unwrap();
+        match RosNode::create(&doc, parsed) {
+            Ok(_) => panic!("{args:?}: created"),
+            Err(e) => chain(&e),
+        }
+    }
+
+    #[test]
+    fn a_stray_argument_points_to_help() {
+        assert_eq!(
+            refusal(&["--verbose"]),
+            "unexpected argument `--verbose`: this node takes --help or --ros-args (-p, \
+             --params-file, -r)"
+        );
+    }
+
+    #[test]
+    fn a_node_name_ros_refuses_is_named_with_the_character() {
+        assert_eq!(
+            refusal(&["--ros-args", "-r", "__node:=test-node"]),
+            "node name `/` / `test-node`: Bad chracters in Name: '-'"
+        );
+    }
+
+    #[test]
+    fn an_unknown_log_level_lists_the_levels() {
+        assert_eq!(
+            refusal(&["--ros-args", "--log-level", "loud"]),
+            "--log-level `loud`: use debug, info, warn, error or fatal"
+        );
+    }
+
+    #[test]
+    fn an_unparseable_topic_names_the_topic() {
+        let err = parse_topic("/car 1/odom").unwrap_err();
+        assert!(matches!(err, NodeError::TopicName { .. }), "{err:?}");
+        // ros2-client's own text follows (which character, in its words).
+        assert!(
+            chain(&err).starts_with("topic name `/car 1/odom`: "),
+            "{}",
+            chain(&err)
+        );
     }
 }

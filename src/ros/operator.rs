@@ -13,6 +13,7 @@ use super::clock::{system_now_ns, Ticker};
 use super::msgs::{DriverCommand, Header, Time, VehicleState};
 use super::node::{shutdown_signal, RosNode};
 use super::node::{NodeDoc, TopicDoc};
+use super::node_error::NodeError;
 use super::params::{node_parameters, ParamTable, Range};
 use super::plant_topics::Topic;
 
@@ -64,7 +65,7 @@ fn state_line(state: &VehicleState) -> String {
     .to_string()
 }
 
-pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
+pub async fn run(mut node: RosNode) -> Result<(), NodeError> {
     let params = node.params.clone();
     let own: OperatorParams = params.node();
     let states = node.subscription::<VehicleState>(STATE_INPUT.name)?;
@@ -107,8 +108,8 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
                 let Some(Ok((state, _))) = msg else { continue };
                 states_received += 1;
                 // Line by line, so a test reading the output sees each state as it comes.
-                writeln!(out, "{}", state_line(&state))?;
-                out.flush()?;
+                writeln!(out, "{}", state_line(&state)).map_err(NodeError::Stdout)?;
+                out.flush().map_err(NodeError::Stdout)?;
             }
             due = ticker.wait_past(done) => {
                 done = due;
@@ -131,8 +132,9 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
         out,
         "{}",
         serde_json::json!({"states_received": states_received, "commands_sent": commands_sent})
-    )?;
-    out.flush()?;
+    )
+    .map_err(NodeError::Stdout)?;
+    out.flush().map_err(NodeError::Stdout)?;
     node.info(&format!("stopping ({reason})"));
     Ok(())
 }

@@ -15,6 +15,7 @@ use ros2_client::{
     MessageTypeName, Name, Node, Publisher, QosProfile, Server, ServiceMapping, ServiceTypeName,
 };
 
+use super::node_error::NodeError;
 use super::params::{Descriptor, ParamHandle, Range};
 
 /// rclpy's service profile: reliable, volatile, keep-last 10.
@@ -42,15 +43,18 @@ pub struct ParamServices {
 fn server<Req, Resp>(
     node: &mut Node,
     fully_qualified: &str,
-    service: &str,
+    service: &'static str,
     type_name: &str,
-) -> anyhow::Result<Server<Req, Resp>>
+) -> Result<Server<Req, Resp>, NodeError>
 where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let name = Name::new(fully_qualified, service)
-        .map_err(|e| anyhow::anyhow!("service name {fully_qualified}/{service}: {e:?}"))?;
+    let name = Name::new(fully_qualified, service).map_err(|source| NodeError::ServiceName {
+        node: fully_qualified.to_string(),
+        service,
+        source,
+    })?;
     node.create_server(
         ServiceMapping::Enhanced,
         &name,
@@ -58,19 +62,23 @@ where
         service_qos(),
         service_qos(),
     )
-    .map_err(|e| anyhow::anyhow!("cannot create the {service} service: {e:?}"))
+    .map_err(|source| NodeError::Service { service, source })
 }
 
 impl ParamServices {
-    pub fn create(node: &mut Node) -> anyhow::Result<Self> {
+    pub fn create(node: &mut Node) -> Result<Self, NodeError> {
         let fqn = node.fully_qualified_name();
+        let events = || "/parameter_events".to_string();
         let events_topic = node
             .create_topic(
                 &Name::new("/", "parameter_events").expect("a valid name"),
                 MessageTypeName::new("rcl_interfaces", "ParameterEvent"),
                 &service_qos(),
             )
-            .map_err(|e| anyhow::anyhow!("cannot create /parameter_events: {e:?}"))?;
+            .map_err(|source| NodeError::Topic {
+                topic: events(),
+                source,
+            })?;
         Ok(Self {
             list: server(node, &fqn, "list_parameters", "ListParameters")?,
             get: server(node, &fqn, "get_parameters", "GetParameters")?,
@@ -85,7 +93,10 @@ impl ParamServices {
             describe: server(node, &fqn, "describe_parameters", "DescribeParameters")?,
             events: node
                 .create_publisher(&events_topic, Some(service_qos()))
-                .map_err(|e| anyhow::anyhow!("cannot publish /parameter_events: {e:?}"))?,
+                .map_err(|source| NodeError::Publisher {
+                    topic: events(),
+                    source,
+                })?,
             node_name: fqn,
         })
     }

@@ -28,7 +28,6 @@ use std::pin::Pin;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::Context as _;
 use futures::stream::BoxStream;
 use futures::StreamExt;
 use ros2_client::qos::WhenFull;
@@ -50,6 +49,7 @@ use super::msgs::{
 };
 use super::node::{shutdown_signal, RosNode};
 use super::node::{NodeDoc, TopicDoc};
+use super::node_error::NodeError;
 use super::params::{node_parameters, ParamHandle, ParamTable, Range};
 use super::plant_topics::{
     self, Topic, BATTERY_CURRENT, BATTERY_SOC, BATTERY_STATE, BATTERY_VOLTAGE, CLOCK, MOTOR_SPEED,
@@ -211,7 +211,7 @@ struct Subscriptions {
 type Incoming<'a, M> = Option<BoxStream<'a, ros2_client::ReadResult<(M, MessageInfo)>>>;
 
 impl Publishers {
-    fn create(node: &mut RosNode, lockstep: bool) -> anyhow::Result<Self> {
+    fn create(node: &mut RosNode, lockstep: bool) -> Result<Self, NodeError> {
         Ok(Self {
             state: publisher(node, STATE)?,
             odom: publisher(node, ODOM)?,
@@ -233,13 +233,13 @@ impl Publishers {
     /// Replace the writers in `which` by new ones on the same topics. The old writer (and the
     /// samples its readers had not acknowledged) goes; every reader matches the new one, the
     /// driver at once, as a new writer on a known topic.
-    fn renew(&mut self, node: &mut RosNode, which: Refused) -> anyhow::Result<()> {
+    fn renew(&mut self, node: &mut RosNode, which: Refused) -> Result<(), NodeError> {
         fn renew<M: ros2_client::Message + RosType>(
             node: &mut RosNode,
             which: Refused,
             topic: Topic<M>,
             writer: &mut Publisher<M>,
-        ) -> anyhow::Result<()> {
+        ) -> Result<(), NodeError> {
             if which.has(topic.name) {
                 *writer = publisher(node, topic)?;
             }
@@ -265,7 +265,7 @@ impl Publishers {
 fn publisher<M: ros2_client::Message + RosType>(
     node: &mut RosNode,
     topic: Topic<M>,
-) -> anyhow::Result<Publisher<M>> {
+) -> Result<Publisher<M>, NodeError> {
     node.publisher(topic.name)
 }
 
@@ -388,19 +388,23 @@ struct Plant {
 }
 
 impl Plant {
-    fn new(node: &RosNode) -> anyhow::Result<Self> {
+    fn new(node: &RosNode) -> Result<Self, NodeError> {
         let p = &node.params;
         let model = p.model();
         let own: PlantParams = p.node();
         let rate_hz = own.rate_hz;
-        let substeps = u32::try_from(own.substeps).context("substeps")?;
+        let substeps = u32::try_from(own.substeps).map_err(|source| NodeError::IntParameter {
+            key: "substeps",
+            source,
+        })?;
         let tick_dt_s = 1.0 / rate_hz;
         let model_dt_s = tick_dt_s / f64::from(substeps);
         if !(model_dt_s > 0.0 && model_dt_s <= crate::sim::MAX_DT_S) {
-            anyhow::bail!(
-                "rate_hz {rate_hz} with {substeps} substeps gives a model step of {model_dt_s} s, outside (0, {}] s",
-                crate::sim::MAX_DT_S
-            );
+            return Err(NodeError::ModelStep {
+                rate_hz,
+                substeps,
+                model_dt_s,
+            });
         }
         let mode = if own.input_mode == "reference" {
             Mode::Reference
@@ -679,7 +683,11 @@ impl Plant {
     }
 
     /// [`Self::publish`], then replace the writers that a subscriber has wedged.
-    fn publish_watched(&mut self, node: &mut RosNode, pubs: &mut Publishers) -> anyhow::Result<()> {
+    fn publish_watched(
+        &mut self,
+        node: &mut RosNode,
+        pubs: &mut Publishers,
+    ) -> Result<(), NodeError> {
         let refused = self.publish(node, pubs);
         let Some(stalled) = self.stall.observe(refused.0, Instant::now()) else {
             return Ok(());
@@ -819,7 +827,7 @@ fn create_io(
     node: &mut RosNode,
     plant: &Plant,
     use_sim_time: bool,
-) -> anyhow::Result<(Publishers, Subscriptions)> {
+) -> Result<(Publishers, Subscriptions), NodeError> {
     let lockstep = plant.lockstep;
     // In lockstep the driver needs every state, and nothing runs on the wall clock: wait for
     // room as ros2-client does by default. Otherwise a full send window must not delay a step.
@@ -874,7 +882,7 @@ struct Streams<'a> {
 }
 
 /// Run the plant node until a signal (or the end of a lockstep run).
-pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
+pub async fn run(mut node: RosNode) -> Result<(), NodeError> {
     let mut plant = Plant::new(&node)?;
     let use_sim_time = node.params.use_sim_time();
     let own: PlantParams = node.params.node();
@@ -927,7 +935,11 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
             TimeSource::Sim(SimSchedule::default())
         } else {
             // The DDS threads exist already: only this loop (and what it starts) goes real-time.
-            let priority = i32::try_from(own.rt_priority)?;
+            let priority =
+                i32::try_from(own.rt_priority).map_err(|source| NodeError::IntParameter {
+                    key: "rt_priority",
+                    source,
+                })?;
             if priority > 0 {
                 if let Err(e) = set_realtime_priority(priority) {
                     node.warn(&format!("rt_priority {priority}: {e}; stepping without it"));
@@ -939,12 +951,15 @@ pub async fn run(mut node: RosNode) -> anyhow::Result<()> {
     };
 
     let summary = plant.summary();
-    let json = serde_json::to_string(&summary)?;
+    let json = serde_json::to_string(&summary).map_err(NodeError::SummaryJson)?;
     node.info(&format!("stopping ({reason}): {json}"));
     let path = own.summary_file;
     if !path.is_empty() {
         crate::output::write_file(std::path::Path::new(&path), format!("{json}\n").as_bytes())
-            .with_context(|| format!("{path}: cannot write the summary"))?;
+            .map_err(|source| NodeError::Summary {
+                path: path.clone(),
+                source,
+            })?;
     }
     if reason == END_OF_RUN {
         // Subscribers that are still receiving get the final state before the node leaves.
@@ -964,7 +979,7 @@ async fn run_lockstep(
     plant: &mut Plant,
     pubs: &mut Publishers,
     s: &mut Streams<'_>,
-) -> anyhow::Result<&'static str> {
+) -> Result<&'static str, NodeError> {
     plant.origin_ns = 0;
     plant.ctx = plant.context_at(0, Pedals::default(), false);
     plant.publish_watched(node, pubs)?;
@@ -1043,7 +1058,7 @@ async fn run_real_time(
     pubs: &mut Publishers,
     s: &mut Streams<'_>,
     mut time: TimeSource,
-) -> anyhow::Result<&'static str> {
+) -> Result<&'static str, NodeError> {
     // A loop this far behind has lost real time; it catches up in slices so that commands and
     // signals are still served.
     const MAX_CATCH_UP: u64 = 1000;

@@ -1,0 +1,38 @@
+//! How the library reports errors: one `thiserror` enum per area whose variants carry the data
+//! at fault (file, line, key, topic, node) and the underlying error as their source —
+//! [`crate::ros::NodeError`], [`crate::bag::reference::ReferenceError`],
+//! [`crate::autoware::maps::MapsError`], and the crates' own (`ConfigError`, `CycleError`,
+//! `BagError`, …). `anyhow` is used only at the binaries' edges (`src/main.rs`, `src/cli/`,
+//! `src/bin/`), which print [`chain`]'s text.
+
+use std::error::Error;
+
+/// `error` and its sources, `a: b: c`: the whole message a user reads (as anyhow's `{:#}`
+/// prints it).
+pub fn chain(error: &dyn Error) -> String {
+    let mut text = error.to_string();
+    let mut next = error.source();
+    while let Some(cause) = next {
+        text.push_str(": ");
+        text.push_str(&cause.to_string());
+        next = cause.source();
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chain_is_each_error_after_the_one_it_caused() {
+        let err = crate::ros::NodeError::Summary {
+            path: "out/summary.json".into(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such directory"),
+        };
+        assert_eq!(
+            chain(&err),
+            "out/summary.json: cannot write the summary: no such directory"
+        );
+    }
+}
