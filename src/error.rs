@@ -8,13 +8,17 @@
 use std::error::Error;
 
 /// `error` and its sources, `a: b: c`: the whole message a user reads (as anyhow's `{:#}`
-/// prints it).
+/// prints it). A source whose text its error already ends with is not repeated (ros2-client's
+/// and RustDDS's errors print their source themselves).
 pub fn chain(error: &dyn Error) -> String {
     let mut text = error.to_string();
     let mut next = error.source();
     while let Some(cause) = next {
-        text.push_str(": ");
-        text.push_str(&cause.to_string());
+        let cause_text = cause.to_string();
+        if !text.ends_with(&cause_text) {
+            text.push_str(": ");
+            text.push_str(&cause_text);
+        }
         next = cause.source();
     }
     text
@@ -33,6 +37,16 @@ mod tests {
         assert_eq!(
             chain(&err),
             "out/summary.json: cannot write the summary: no such directory"
+        );
+    }
+
+    #[test]
+    fn a_source_its_error_already_prints_is_not_repeated() {
+        let dds = ros2_client::CreateError::Io(std::io::Error::other("port 7400 in use"));
+        let err = crate::ros::NodeError::Spinner(dds);
+        assert_eq!(
+            chain(&err),
+            "cannot create the spinner: create I/O error: port 7400 in use"
         );
     }
 }
