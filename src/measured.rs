@@ -287,7 +287,7 @@ impl Measured {
             reason,
         };
         let (header_line, header, names, lines) =
-            crate::cycle::split_header(text).map_err(|reason| err(None, None, reason))?;
+            crate::cycle::split_header(text).map_err(|e| err(None, None, e.to_string()))?;
 
         for m in mappings {
             if !names.contains(&m.column.as_str()) {
@@ -363,7 +363,7 @@ map it with --map '{name}=SIGNAL:UNIT' (signals: {}) or --map '{name}=ignore'",
             seen.keys().map(|&s| (s, Vec::new())).collect();
         for (line_no, line) in lines {
             let cells = crate::cycle::fields_of(line, names.len())
-                .map_err(|reason| err(Some(line_no), None, reason))?;
+                .map_err(|e| err(Some(line_no), None, e.to_string()))?;
             for (index, (&cell, use_)) in cells.iter().zip(&uses).enumerate() {
                 let ColumnUse::Signal { signal, factor } = *use_ else {
                     continue;

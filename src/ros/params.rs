@@ -17,7 +17,7 @@ use ros2_client::parameters::{ParameterType, ParameterValue};
 use ros2_client::NodeOptions;
 use serde_yaml::{Mapping, Value};
 
-use crate::config::{self, ConfigError};
+use crate::config::{self, ConfigError, ConfigProblem};
 use crate::model::Params;
 
 use super::args::ParamSource;
@@ -492,11 +492,11 @@ fn leaves(tree: &Value) -> Vec<(String, Value)> {
     out
 }
 
-fn refuse(source: &str, key: &str, reason: impl Into<String>) -> ConfigError {
+fn refuse(source: &str, key: &str, reason: ConfigProblem) -> ConfigError {
     ConfigError {
         source: source.to_string(),
         key: Some(key.to_string()),
-        reason: reason.into(),
+        reason,
     }
 }
 
@@ -543,7 +543,7 @@ impl ParamHandle {
                     let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
                         source: origin.clone(),
                         key: None,
-                        reason: format!("cannot read: {e}"),
+                        reason: ConfigProblem::CannotRead(e),
                     })?;
                     let tree = config::node_parameters(&text, &origin, section)?;
                     (leaves(&tree), origin)
@@ -555,11 +555,13 @@ impl ParamHandle {
             for (key, value) in entries {
                 if key == USE_SIM_TIME {
                     let Value::Bool(b) = value else {
-                        return Err(refuse(&origin, &key, "must be true or false"));
+                        return Err(refuse(&origin, &key, ConfigProblem::NotBoolean));
                     };
                     node.insert(key, ParameterValue::Boolean(b));
                 } else if let Some(spec) = specs.iter().find(|s| s.name == key) {
-                    let v = coerce(spec, &value).map_err(|r| refuse(&origin, &key, r))?;
+                    let v = coerce(spec, &value).map_err(|reason| {
+                        refuse(&origin, &key, ConfigProblem::NodeParameter { reason })
+                    })?;
                     node.insert(key, v);
                 } else if model_keys.contains(&key) {
                     if with_model {
@@ -570,7 +572,9 @@ impl ParamHandle {
                     return Err(refuse(
                         &origin,
                         &key,
-                        format!("not a parameter of {fully_qualified_name}"),
+                        ConfigProblem::NotAParameterOf {
+                            node: fully_qualified_name.to_string(),
+                        },
                     ));
                 }
             }
@@ -681,11 +685,11 @@ impl ParamHandle {
         value: &ParameterValue,
     ) -> Result<(Value, Params), String> {
         let mut tree = current.model_tree.clone();
-        config::set_key(&mut tree, name, to_yaml(value))?;
+        config::set_key(&mut tree, name, to_yaml(value)).map_err(|e| e.to_string())?;
         let params =
             config::params_from_tree(tree.clone(), "set_parameters").map_err(|e| match e.key {
                 Some(key) => format!("`{key}`: {}", e.reason),
-                None => e.reason,
+                None => e.reason.to_string(),
             })?;
         Ok((tree, params))
     }

@@ -76,7 +76,8 @@ pub fn write_plots(output: &SweepOutput, dir: &Path) -> Result<Vec<PathBuf>, Str
         .objective
         .as_deref()
         .map(Objective::parse)
-        .transpose()?;
+        .transpose()
+        .map_err(|e| e.to_string())?;
     let mut metrics: Vec<String> = TABLE_METRICS.iter().map(|(k, _)| k.to_string()).collect();
     if let Some(o) = &objective {
         for key in o.keys() {

@@ -28,5 +28,5 @@ pub fn run(
             .map(|&i| evaluate_point(spec, base_tree, source, cycle, i))
             .collect()
     });
-    spec.finish(shard, points)
+    spec.finish(shard, points).map_err(|e| e.to_string())
 }

@@ -7,19 +7,19 @@ use std::path::Path;
 
 use serde_yaml::{Mapping, Value};
 
-use crate::model::Params;
+use crate::model::{ParamProblem, Params};
 
 /// Where a parameter set came from, for error messages.
 pub const EMBEDDED_SAFARI: &str = "<embedded params/safari.yaml>";
 
 /// A parameter set that cannot be used.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug)]
 pub struct ConfigError {
     /// File (or `--set`, or the embedded default) the value came from.
     pub source: String,
     /// Dotted key path, when one key is at fault.
     pub key: Option<String>,
-    pub reason: String,
+    pub reason: ConfigProblem,
 }
 
 impl fmt::Display for ConfigError {
@@ -33,25 +33,97 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
-fn error(source: &str, key: Option<String>, reason: impl Into<String>) -> ConfigError {
+/// What is wrong with a parameter file, a `--set` or one value in them. Messages from another
+/// library (the YAML reader, the file system) are that library's error, kept whole.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigProblem {
+    #[error("cannot read: {0}")]
+    CannotRead(std::io::Error),
+    #[error("not valid YAML: {0}")]
+    NotYaml(serde_yaml::Error),
+    #[error("expected a mapping of node names to `ros__parameters`")]
+    NotNodeMapping,
+    #[error("node names must be strings")]
+    NodeNameNotString,
+    #[error("has no `ros__parameters` mapping")]
+    NoRosParameters,
+    #[error("no `/**:` or `{node}:` section with ros__parameters")]
+    NoNodeSection { node: String },
+    #[error("a key is a dotted path such as vehicle.gear_ratio")]
+    NotDottedPath,
+    /// A key path through a value that is not a mapping.
+    #[error("`{group}` is not a group")]
+    NotAGroup { group: String },
+    #[error("`{text}` is not KEY=VALUE")]
+    NotAssignment { text: String },
+    #[error("`{value}` is not a value: {error}")]
+    NotAValue {
+        value: String,
+        error: serde_yaml::Error,
+    },
+    #[error("missing (every parameter is required)")]
+    Missing,
+    /// The typed parameters refuse the value's shape (a string for a number, an unknown key).
+    #[error("{0}")]
+    Refused(serde_yaml::Error),
+    /// The value has the right shape but no vehicle can have it.
+    #[error(transparent)]
+    Param(#[from] ParamProblem),
+    /// A derived key (see [`DERIVED_KEYS`]) needs this key in the parameters.
+    #[error("needs `{key}` in the parameters")]
+    NeedsKey { key: &'static str },
+    #[error("needs `{key}` to be a number")]
+    NeedsNumber { key: &'static str },
+    #[error("needs the list {key}")]
+    NeedsList { key: &'static str },
+    #[error("{key} holds a non-number")]
+    NonNumberInList { key: &'static str },
+    #[error("{key} must end in a number")]
+    ListEndNotNumber { key: &'static str },
+    #[error("must be a whole number >= 1, got {}", value_text(.got))]
+    NotWholeNumber { got: Box<Value> },
+    #[error("must be a number > 0, got {}", value_text(.got))]
+    NotPositiveNumber { got: Box<Value> },
+    /// `motor.peak_power_w` so low that the envelope would be flat past its last speed.
+    #[error(
+        "{power_w} W at {max_nm} N·m has its base speed at {base_rpm:.0} rpm, \
+         not below the table's last {max_rpm} rpm"
+    )]
+    BaseSpeedTooHigh {
+        power_w: f64,
+        max_nm: f64,
+        base_rpm: f64,
+        max_rpm: f64,
+    },
+    #[error("unknown parameter `{key}` (did you mean `{nearest}`?)")]
+    UnknownKey { key: String, nearest: String },
+    #[error("`{key}` is a group, not a parameter")]
+    GroupNotParameter { key: String },
+    /// A key in a node's section that neither the model nor the node has.
+    #[error("not a parameter of {node}")]
+    NotAParameterOf { node: String },
+    #[error("must be true or false")]
+    NotBoolean,
+    /// A node parameter (not a model key) the ROS layer on top refuses, in its words.
+    #[error("{reason}")]
+    NodeParameter { reason: String },
+}
+
+fn error(source: &str, key: Option<String>, reason: ConfigProblem) -> ConfigError {
     ConfigError {
         source: source.to_string(),
         key,
-        reason: reason.into(),
+        reason,
     }
 }
 
 /// The `ros__parameters` tree that applies to `node_name`: the `/**` wildcard entry overlaid by
 /// the node's own entry (`name` or `/name`), as ROS 2 merges them.
 pub fn node_parameters(text: &str, source: &str, node_name: &str) -> Result<Value, ConfigError> {
-    let doc: Value = serde_yaml::from_str(text)
-        .map_err(|e| error(source, None, format!("not valid YAML: {e}")))?;
+    let doc: Value =
+        serde_yaml::from_str(text).map_err(|e| error(source, None, ConfigProblem::NotYaml(e)))?;
     let Value::Mapping(nodes) = doc else {
-        return Err(error(
-            source,
-            None,
-            "expected a mapping of node names to `ros__parameters`",
-        ));
+        return Err(error(source, None, ConfigProblem::NotNodeMapping));
     };
     let wanted = [
         "/**".to_string(),
@@ -62,7 +134,7 @@ pub fn node_parameters(text: &str, source: &str, node_name: &str) -> Result<Valu
     let mut found = false;
     for (name, entry) in &nodes {
         let Some(name) = name.as_str() else {
-            return Err(error(source, None, "node names must be strings"));
+            return Err(error(source, None, ConfigProblem::NodeNameNotString));
         };
         if !wanted.iter().any(|w| w == name) && nodes.len() > 1 {
             continue; // another node's section
@@ -71,7 +143,7 @@ pub fn node_parameters(text: &str, source: &str, node_name: &str) -> Result<Valu
             error(
                 source,
                 Some(name.to_string()),
-                "has no `ros__parameters` mapping",
+                ConfigProblem::NoRosParameters,
             )
         })?;
         merge(&mut merged, params);
@@ -81,7 +153,9 @@ pub fn node_parameters(text: &str, source: &str, node_name: &str) -> Result<Valu
         return Err(error(
             source,
             None,
-            format!("no `/**:` or `{node_name}:` section with ros__parameters"),
+            ConfigProblem::NoNodeSection {
+                node: node_name.to_string(),
+            },
         ));
     }
     Ok(merged)
@@ -105,15 +179,17 @@ fn merge(base: &mut Value, top: &Value) {
 }
 
 /// Set a dotted key (`vehicle.gear_ratio`) in a parameter tree to a YAML value.
-pub fn set_key(tree: &mut Value, key: &str, value: Value) -> Result<(), String> {
+pub fn set_key(tree: &mut Value, key: &str, value: Value) -> Result<(), ConfigProblem> {
     let mut node = tree;
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err("a key is a dotted path such as vehicle.gear_ratio".into());
+        return Err(ConfigProblem::NotDottedPath);
     }
     for (i, part) in parts.iter().enumerate() {
         let Value::Mapping(map) = node else {
-            return Err(format!("`{}` is not a group", parts[..i].join(".")));
+            return Err(ConfigProblem::NotAGroup {
+                group: parts[..i].join("."),
+            });
         };
         let k = Value::String((*part).to_string());
         if i + 1 == parts.len() {
@@ -128,12 +204,16 @@ pub fn set_key(tree: &mut Value, key: &str, value: Value) -> Result<(), String> 
 }
 
 /// Parse `KEY=VALUE` (the value as YAML, so `8`, `0.5`, `[0, 100]` all work).
-pub fn parse_assignment(text: &str) -> Result<(String, Value), String> {
+pub fn parse_assignment(text: &str) -> Result<(String, Value), ConfigProblem> {
     let (key, value) = text
         .split_once('=')
-        .ok_or_else(|| format!("`{text}` is not KEY=VALUE"))?;
-    let value: Value =
-        serde_yaml::from_str(value).map_err(|e| format!("`{value}` is not a value: {e}"))?;
+        .ok_or_else(|| ConfigProblem::NotAssignment {
+            text: text.to_string(),
+        })?;
+    let value: Value = serde_yaml::from_str(value).map_err(|error| ConfigProblem::NotAValue {
+        value: value.to_string(),
+        error,
+    })?;
     Ok((key.trim().to_string(), value))
 }
 
@@ -141,7 +221,8 @@ pub fn parse_assignment(text: &str) -> Result<(String, Value), String> {
 pub fn params_from_tree(tree: Value, source: &str) -> Result<Params, ConfigError> {
     let params: Params = serde_path_to_error::deserialize(tree).map_err(|e| {
         let path = e.path().to_string();
-        let reason = e.into_inner().to_string();
+        let refusal = e.into_inner();
+        let reason = refusal.to_string();
         // serde names a missing field in its message and the group in the path: put the whole
         // key in the key.
         if let Some(field) = reason
@@ -153,14 +234,14 @@ pub fn params_from_tree(tree: Value, source: &str) -> Result<Params, ConfigError
             } else {
                 format!("{path}.{field}")
             };
-            return error(source, Some(key), "missing (every parameter is required)");
+            return error(source, Some(key), ConfigProblem::Missing);
         }
         let key = (path != ".").then_some(path);
-        error(source, key, reason)
+        error(source, key, ConfigProblem::Refused(refusal))
     })?;
     params
         .validate()
-        .map_err(|e| error(source, Some(e.key), e.reason))?;
+        .map_err(|e| error(source, Some(e.key), e.problem.into()))?;
     Ok(params)
 }
 
@@ -178,7 +259,7 @@ pub fn load(
 pub fn read(path: &Path) -> Result<(String, String), ConfigError> {
     let source = path.display().to_string();
     let text = std::fs::read_to_string(path)
-        .map_err(|e| error(&source, None, format!("cannot read: {e}")))?;
+        .map_err(|e| error(&source, None, ConfigProblem::CannotRead(e)))?;
     Ok((text, source))
 }
 
@@ -331,32 +412,40 @@ pub const DERIVED_KEYS: &[(&str, &str)] = &[
 /// that the linear interpolation of the hyperbola is within 0.1 % of constant power.
 const REGENERATED_TABLE_STEP_RPM: f64 = 100.0;
 
-fn number_at(tree: &Value, key: &str) -> Result<f64, String> {
+fn number_at(tree: &Value, key: &'static str) -> Result<f64, ConfigProblem> {
     let mut node = tree;
     for part in key.split('.') {
-        node = node
-            .get(part)
-            .ok_or_else(|| format!("needs `{key}` in the parameters"))?;
+        node = node.get(part).ok_or(ConfigProblem::NeedsKey { key })?;
     }
-    node.as_f64()
-        .ok_or_else(|| format!("needs `{key}` to be a number"))
+    node.as_f64().ok_or(ConfigProblem::NeedsNumber { key })
 }
 
-fn whole_number(value: &Value) -> Result<u64, String> {
+fn whole_number(value: Value) -> Result<u64, ConfigProblem> {
     match value.as_f64() {
         Some(x) if x >= 1.0 && x.fract() == 0.0 && x <= f64::from(u32::MAX) => Ok(x as u64),
-        _ => Err(format!(
-            "must be a whole number >= 1, got {}",
-            value_text(value)
-        )),
+        _ => Err(ConfigProblem::NotWholeNumber {
+            got: Box::new(value),
+        }),
     }
 }
 
-fn positive_number(value: &Value) -> Result<f64, String> {
+fn positive_number(value: Value) -> Result<f64, ConfigProblem> {
     match value.as_f64() {
         Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("must be a number > 0, got {}", value_text(value))),
+        _ => Err(ConfigProblem::NotPositiveNumber {
+            got: Box::new(value),
+        }),
     }
+}
+
+/// A list of numbers in the tree, for a derived key to rewrite.
+fn list_at<'t>(tree: &'t Value, key: &'static str) -> Result<&'t [Value], ConfigProblem> {
+    let (group, name) = key.split_once('.').expect("derived keys are group.name");
+    tree.get(group)
+        .and_then(|g| g.get(name))
+        .and_then(Value::as_sequence)
+        .map(Vec::as_slice)
+        .ok_or(ConfigProblem::NeedsList { key })
 }
 
 /// A parameter value as the user wrote it (`2.5`, `refrence`), not as the parser holds it.
@@ -366,43 +455,41 @@ fn value_text(value: &Value) -> String {
 
 /// Set a key as `--set` does: a derived key (see [`DERIVED_KEYS`]) sets the keys it stands
 /// for; any other key is set as is (and refused later if the parameters have no such key).
-pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), String> {
+pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), ConfigProblem> {
     let num = |x: f64| Value::Number(x.into());
     let int = |x: u64| Value::Number(x.into());
     match key {
         "motor.torque_scale" => {
-            let scale = positive_number(&value)?;
+            let scale = positive_number(value)?;
             let max_nm = number_at(tree, "motor.max_torque_nm")?;
-            let table: Vec<f64> = tree
-                .get("motor")
-                .and_then(|m| m.get("torque_curve_nm"))
-                .and_then(Value::as_sequence)
-                .ok_or("needs the list motor.torque_curve_nm")?
+            const TABLE: &str = "motor.torque_curve_nm";
+            let table: Vec<f64> = list_at(tree, TABLE)?
                 .iter()
-                .map(|v| v.as_f64().ok_or("motor.torque_curve_nm holds a non-number"))
+                .map(|v| {
+                    v.as_f64()
+                        .ok_or(ConfigProblem::NonNumberInList { key: TABLE })
+                })
                 .collect::<Result<_, _>>()?;
             set_key(tree, "motor.max_torque_nm", num(max_nm * scale))?;
             let scaled = table.iter().map(|&t| num(t * scale)).collect();
             set_key(tree, "motor.torque_curve_nm", Value::Sequence(scaled))
         }
         "motor.peak_power_w" => {
-            let power_w = positive_number(&value)?;
+            let power_w = positive_number(value)?;
             let max_nm = number_at(tree, "motor.max_torque_nm")?;
-            let rpm_list = tree
-                .get("motor")
-                .and_then(|m| m.get("torque_curve_rpm"))
-                .and_then(Value::as_sequence)
-                .ok_or("needs the list motor.torque_curve_rpm")?;
-            let max_rpm = rpm_list
+            const RPM: &str = "motor.torque_curve_rpm";
+            let max_rpm = list_at(tree, RPM)?
                 .last()
                 .and_then(Value::as_f64)
-                .ok_or("motor.torque_curve_rpm must end in a number")?;
+                .ok_or(ConfigProblem::ListEndNotNumber { key: RPM })?;
             let base_rpm = power_w / max_nm * 60.0 / (2.0 * std::f64::consts::PI);
             if base_rpm.is_nan() || base_rpm >= max_rpm {
-                return Err(format!(
-                    "{power_w} W at {max_nm} N·m has its base speed at {base_rpm:.0} rpm, \
-                     not below the table's last {max_rpm} rpm"
-                ));
+                return Err(ConfigProblem::BaseSpeedTooHigh {
+                    power_w,
+                    max_nm,
+                    base_rpm,
+                    max_rpm,
+                });
             }
             let (rpm, nm) = crate::model::MotorParams::constant_power_table(
                 max_nm,
@@ -422,7 +509,7 @@ pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), S
             )
         }
         "battery.cells_parallel" => {
-            let parallel = whole_number(&value)?;
+            let parallel = whole_number(value)?;
             let series = number_at(tree, "battery.cells_series")?;
             let cell_ah = number_at(tree, "battery.cell_capacity_ah")?;
             set_key(tree, "battery.cells_parallel", int(parallel))?;
@@ -434,7 +521,7 @@ pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), S
             )
         }
         "battery.cells_series" => {
-            let series = whole_number(&value)?;
+            let series = whole_number(value)?;
             let old_series = number_at(tree, "battery.cells_series")?;
             let parallel = number_at(tree, "battery.cells_parallel")?;
             let nominal_v = number_at(tree, "battery.nominal_voltage_v")?;
@@ -468,7 +555,7 @@ pub fn is_integer_key(tree: &Value, key: &str) -> bool {
 
 /// Is `key` a parameter of `tree` (a leaf of it) or a derived key? For refusing a misspelt key
 /// before a sweep starts, with the nearest known key as a hint.
-pub fn check_key(tree: &Value, key: &str) -> Result<(), String> {
+pub fn check_key(tree: &Value, key: &str) -> Result<(), ConfigProblem> {
     if DERIVED_KEYS.iter().any(|(k, _)| *k == key) {
         return Ok(());
     }
@@ -476,16 +563,18 @@ pub fn check_key(tree: &Value, key: &str) -> Result<(), String> {
     for part in key.split('.') {
         match node.get(part) {
             Some(next) => node = next,
-            None => return Err(unknown_key_message(tree, key)),
+            None => return Err(unknown_key(tree, key)),
         }
     }
     if node.is_mapping() {
-        return Err(format!("`{key}` is a group, not a parameter"));
+        return Err(ConfigProblem::GroupNotParameter {
+            key: key.to_string(),
+        });
     }
     Ok(())
 }
 
-fn unknown_key_message(tree: &Value, key: &str) -> String {
+fn unknown_key(tree: &Value, key: &str) -> ConfigProblem {
     let mut leaves = Vec::new();
     collect_leaves("", tree, &mut leaves);
     let mut known: Vec<String> = leaves.into_iter().map(|(k, _)| k).collect();
@@ -495,7 +584,10 @@ fn unknown_key_message(tree: &Value, key: &str) -> String {
         .min_by_key(|k| edit_distance(k, key))
         .cloned()
         .unwrap_or_default();
-    format!("unknown parameter `{key}` (did you mean `{nearest}`?)")
+    ConfigProblem::UnknownKey {
+        key: key.to_string(),
+        nearest,
+    }
 }
 
 /// Levenshtein distance, for "did you mean" hints.

@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::route::{Route, RouteCursor};
 pub use crate::table::{
     data_lines, fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError,
+    CycleProblem,
 };
 
 /// A named part of a cycle (WLTC's Low/Medium/High/Extra-high, NEDC's ECE/EUDC, …).
@@ -113,6 +114,9 @@ const BUILT_IN: &[BuiltIn] = &[
 /// The columns a cycle file may have.
 pub const CYCLE_COLUMNS: [&str; 4] = ["time_s", "speed_mps", "speed_kmh", "grade_pct"];
 
+/// A cycle needs two samples to interpolate between.
+const MIN_SAMPLES: usize = 2;
+
 /// The default cycle of `ev_plant simulate`.
 pub const DEFAULT_CYCLE: &str = "wltc_class3b";
 
@@ -147,13 +151,10 @@ impl Cycle {
         let text = std::fs::read_to_string(path).map_err(|e| CycleError {
             source: name_or_path.to_string(),
             line: None,
-            reason: format!(
-                "not a built-in cycle ({}) and not a readable file: {e}",
-                built_in_names()
-                    .map(|(n, _)| n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            reason: CycleProblem::NotBuiltInOrFile {
+                built_in: built_in_names().map(|(n, _)| n).collect(),
+                error: e,
+            },
         })?;
         let name = path
             .file_stem()
@@ -168,7 +169,7 @@ impl Cycle {
     /// `grade_pct`; `#` comments and blank lines are skipped. Time must increase strictly, speed
     /// be finite and non-negative, at least two samples.
     pub fn parse_csv(text: &str, source: &str) -> Result<Cycle, CycleError> {
-        let err = |line: Option<usize>, reason: String| CycleError {
+        let err = |line: Option<usize>, reason: CycleProblem| CycleError {
             source: source.to_string(),
             line,
             reason,
@@ -181,15 +182,16 @@ impl Cycle {
             Ok(())
         };
         let time_col = find("time_s").ok_or_else(|| {
-            let hint = if find("distance_m").is_some() {
-                " (a grade profile by distance is a route: give it with --route)"
+            let header = header.to_string();
+            let problem = if find("distance_m").is_some() {
+                CycleProblem::RouteGivenAsCycle { header }
             } else {
-                ""
+                CycleProblem::MissingColumn {
+                    column: "time_s",
+                    header,
+                }
             };
-            err(
-                Some(header_line),
-                format!("missing column `time_s` in `{header}`{hint}"),
-            )
+            err(Some(header_line), problem)
         })?;
         let (speed_col, speed_scale) = match (find("speed_mps"), find("speed_kmh")) {
             (Some(c), None) => (c, 1.0),
@@ -197,13 +199,20 @@ impl Cycle {
             (Some(_), Some(_)) => {
                 return Err(err(
                     Some(header_line),
-                    "give `speed_mps` or `speed_kmh`, not both".into(),
+                    CycleProblem::BothColumns {
+                        one: "speed_mps",
+                        other: "speed_kmh",
+                    },
                 ));
             }
             (None, None) => {
                 return Err(err(
                     Some(header_line),
-                    format!("missing column `speed_mps` (or `speed_kmh`) in `{header}`"),
+                    CycleProblem::MissingEitherColumn {
+                        column: "speed_mps",
+                        or: "speed_kmh",
+                        header: header.to_string(),
+                    },
                 ));
             }
         };
@@ -219,32 +228,43 @@ impl Cycle {
                 let value: f64 = fields[col].parse().map_err(|_| {
                     err(
                         Some(line_no),
-                        format!("{what} `{}` is not a number", fields[col]),
+                        CycleProblem::NotANumber {
+                            column: what.to_string(),
+                            text: fields[col].to_string(),
+                        },
                     )
                 })?;
                 if value.is_finite() {
                     Ok(value)
                 } else {
-                    Err(err(Some(line_no), format!("{what} is {value}")))
+                    Err(err(
+                        Some(line_no),
+                        CycleProblem::NotFinite {
+                            column: what.to_string(),
+                            got: value,
+                        },
+                    ))
                 }
             };
             let t = number(time_col, "time_s")?;
             let v = number(speed_col, columns[speed_col])? * speed_scale;
             if t < 0.0 {
-                return Err(err(Some(line_no), format!("negative time {t}")));
+                return Err(err(Some(line_no), CycleProblem::NegativeTime { got: t }));
             }
             if let Some(&previous) = time_s.last() {
                 if t <= previous {
                     return Err(err(
                         Some(line_no),
-                        format!("time {t} s does not increase (previous {previous} s)"),
+                        CycleProblem::TimeNotIncreasing { got: t, previous },
                     ));
                 }
             }
             if v < 0.0 {
                 return Err(err(
                     Some(line_no),
-                    format!("negative speed {}", fields[speed_col]),
+                    CycleProblem::NegativeSpeed {
+                        text: fields[speed_col].to_string(),
+                    },
                 ));
             }
             if let (Some(col), Some(grades)) = (grade_col, grade_rad.as_mut()) {
@@ -254,10 +274,13 @@ impl Cycle {
             time_s.push(t);
             speed_mps.push(v);
         }
-        if time_s.len() < 2 {
+        if time_s.len() < MIN_SAMPLES {
             return Err(err(
                 None,
-                format!("needs at least 2 samples, found {}", time_s.len()),
+                CycleProblem::TooFewSamples {
+                    needed: MIN_SAMPLES,
+                    found: time_s.len(),
+                },
             ));
         }
         Ok(Cycle {

@@ -6,7 +6,9 @@
 
 use std::path::Path;
 
-use crate::table::{fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError};
+use crate::table::{
+    fields_of, grade_pct_to_rad, refuse_unknown_columns, split_header, CycleError, CycleProblem,
+};
 
 /// A grade profile along the road.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +27,9 @@ pub struct RouteCursor {
 }
 
 /// The steepest grade a route may have, as for `road.grade_deg`.
+/// A route needs two points to interpolate between.
+const MIN_POINTS: usize = 2;
+
 const MAX_GRADE_RAD: f64 = std::f64::consts::FRAC_PI_4;
 
 impl Route {
@@ -34,7 +39,7 @@ impl Route {
         let text = std::fs::read_to_string(path).map_err(|e| CycleError {
             source: source.clone(),
             line: None,
-            reason: format!("cannot read: {e}"),
+            reason: CycleProblem::CannotRead(e),
         })?;
         let mut route = Route::parse_csv(&text, &source)?;
         route.name = path
@@ -47,7 +52,7 @@ impl Route {
     /// Parse CSV text: `distance_m` and one of `grade_pct`/`elevation_m`; `#` comments and blank
     /// lines skipped; distance strictly increasing from 0; at least two points.
     pub fn parse_csv(text: &str, source: &str) -> Result<Route, CycleError> {
-        let err = |line: Option<usize>, reason: String| CycleError {
+        let err = |line: Option<usize>, reason: CycleProblem| CycleError {
             source: source.to_string(),
             line,
             reason,
@@ -57,7 +62,10 @@ impl Route {
         let distance_col = find("distance_m").ok_or_else(|| {
             err(
                 Some(header_line),
-                format!("missing column `distance_m` in `{header}`"),
+                CycleProblem::MissingColumn {
+                    column: "distance_m",
+                    header: header.to_string(),
+                },
             )
         })?;
         let (value_col, is_elevation) = match (find("grade_pct"), find("elevation_m")) {
@@ -66,13 +74,20 @@ impl Route {
             (Some(_), Some(_)) => {
                 return Err(err(
                     Some(header_line),
-                    "give `grade_pct` or `elevation_m`, not both".into(),
+                    CycleProblem::BothColumns {
+                        one: "grade_pct",
+                        other: "elevation_m",
+                    },
                 ))
             }
             (None, None) => {
                 return Err(err(
                     Some(header_line),
-                    format!("missing column `grade_pct` (or `elevation_m`) in `{header}`"),
+                    CycleProblem::MissingEitherColumn {
+                        column: "grade_pct",
+                        or: "elevation_m",
+                        header: header.to_string(),
+                    },
                 ))
             }
         };
@@ -94,7 +109,10 @@ impl Route {
                     Ok(v) if v.is_finite() => Ok(v),
                     _ => Err(err(
                         Some(line_no),
-                        format!("{} `{}` is not a finite number", columns[col], fields[col]),
+                        CycleProblem::NotAFiniteNumber {
+                            column: columns[col].to_string(),
+                            text: fields[col].to_string(),
+                        },
                     )),
                 }
             };
@@ -104,13 +122,13 @@ impl Route {
                 None if d != 0.0 => {
                     return Err(err(
                         Some(line_no),
-                        format!("a route starts at distance_m 0, not {d}"),
+                        CycleProblem::RouteNotFromZero { got: d },
                     ))
                 }
                 Some(&previous) if d <= previous => {
                     return Err(err(
                         Some(line_no),
-                        format!("distance {d} m does not increase (previous {previous} m)"),
+                        CycleProblem::DistanceNotIncreasing { got: d, previous },
                     ))
                 }
                 _ => {}
@@ -122,11 +140,10 @@ impl Route {
                     if sine.abs() > MAX_GRADE_RAD.sin() {
                         return Err(err(
                             Some(line_no),
-                            format!(
-                                "{} m of elevation over {} m of road is steeper than 45°",
-                                value - previous_elevation_m,
-                                d - previous
-                            ),
+                            CycleProblem::ElevationTooSteep {
+                                rise_m: value - previous_elevation_m,
+                                run_m: d - previous,
+                            },
                         ));
                     }
                     *grade_rad.last_mut().expect("one per point") = sine.asin();
@@ -138,10 +155,13 @@ impl Route {
             }
             distance_m.push(d);
         }
-        if distance_m.len() < 2 {
+        if distance_m.len() < MIN_POINTS {
             return Err(err(
                 None,
-                format!("needs at least 2 points, found {}", distance_m.len()),
+                CycleProblem::TooFewPoints {
+                    needed: MIN_POINTS,
+                    found: distance_m.len(),
+                },
             ));
         }
         Ok(Route {

@@ -5,11 +5,11 @@ use std::fmt;
 
 /// A cycle file that cannot be used: the file, the line (1-based, when one line is at fault)
 /// and why.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug)]
 pub struct CycleError {
     pub source: String,
     pub line: Option<usize>,
-    pub reason: String,
+    pub reason: CycleProblem,
 }
 
 impl fmt::Display for CycleError {
@@ -22,6 +22,88 @@ impl fmt::Display for CycleError {
 }
 
 impl std::error::Error for CycleError {}
+
+/// What is wrong with a cycle or route file, or with one of its lines.
+#[derive(Debug, thiserror::Error)]
+pub enum CycleProblem {
+    #[error("cannot read: {0}")]
+    CannotRead(std::io::Error),
+    /// A cycle named neither a built-in cycle nor a readable file.
+    #[error(
+        "not a built-in cycle ({}) and not a readable file: {error}",
+        .built_in.join(", ")
+    )]
+    NotBuiltInOrFile {
+        built_in: Vec<&'static str>,
+        error: std::io::Error,
+    },
+    #[error("empty file: no header")]
+    NoHeader,
+    #[error("{got} fields where the header has {expected}")]
+    FieldCount { got: usize, expected: usize },
+    #[error("grade {grade_pct} % is steeper than 45°")]
+    GradeTooSteep { grade_pct: f64 },
+    #[error("unknown column `{column}` in `{header}` (the columns are {})", quoted(.known))]
+    UnknownColumn {
+        column: String,
+        header: String,
+        known: &'static [&'static str],
+    },
+    #[error("missing column `{column}` in `{header}`")]
+    MissingColumn {
+        column: &'static str,
+        header: String,
+    },
+    /// A cycle file holding a grade profile by distance.
+    #[error(
+        "missing column `time_s` in `{header}` (a grade profile by distance is a route: give it with --route)"
+    )]
+    RouteGivenAsCycle { header: String },
+    #[error("missing column `{column}` (or `{or}`) in `{header}`")]
+    MissingEitherColumn {
+        column: &'static str,
+        or: &'static str,
+        header: String,
+    },
+    #[error("give `{one}` or `{other}`, not both")]
+    BothColumns {
+        one: &'static str,
+        other: &'static str,
+    },
+    /// A field as written (`text`) that does not parse.
+    #[error("{column} `{text}` is not a number")]
+    NotANumber { column: String, text: String },
+    #[error("{column} `{text}` is not a finite number")]
+    NotAFiniteNumber { column: String, text: String },
+    #[error("{column} is {got}")]
+    NotFinite { column: String, got: f64 },
+    #[error("negative time {got}")]
+    NegativeTime { got: f64 },
+    #[error("time {got} s does not increase (previous {previous} s)")]
+    TimeNotIncreasing { got: f64, previous: f64 },
+    /// The speed field as written.
+    #[error("negative speed {text}")]
+    NegativeSpeed { text: String },
+    #[error("needs at least {needed} samples, found {found}")]
+    TooFewSamples { needed: usize, found: usize },
+    #[error("a route starts at distance_m 0, not {got}")]
+    RouteNotFromZero { got: f64 },
+    #[error("distance {got} m does not increase (previous {previous} m)")]
+    DistanceNotIncreasing { got: f64, previous: f64 },
+    #[error("{rise_m} m of elevation over {run_m} m of road is steeper than 45°")]
+    ElevationTooSteep { rise_m: f64, run_m: f64 },
+    #[error("needs at least {needed} points, found {found}")]
+    TooFewPoints { needed: usize, found: usize },
+}
+
+/// Column names as a message lists them: `` `a`, `b` ``.
+fn quoted(names: &[&str]) -> String {
+    names
+        .iter()
+        .map(|k| format!("`{k}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
 
 /// The lines of a CSV that hold data or the header, 1-based, trimmed: `#` comments and blank
 /// lines skipped (cycles and routes share the format). A leading byte-order mark (a
@@ -39,30 +121,30 @@ pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 #[allow(clippy::type_complexity)]
 pub fn split_header(
     text: &str,
-) -> Result<(usize, &str, Vec<&str>, impl Iterator<Item = (usize, &str)>), String> {
+) -> Result<(usize, &str, Vec<&str>, impl Iterator<Item = (usize, &str)>), CycleProblem> {
     let mut lines = data_lines(text);
-    let (header_line, header) = lines.next().ok_or("empty file: no header")?;
+    let (header_line, header) = lines.next().ok_or(CycleProblem::NoHeader)?;
     let columns = header.split(',').map(str::trim).collect();
     Ok((header_line, header, columns, lines))
 }
 
 /// A data line's fields, which must be as many as the header's columns.
-pub fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, String> {
+pub fn fields_of(line: &str, columns: usize) -> Result<Vec<&str>, CycleProblem> {
     let fields: Vec<&str> = line.split(',').map(str::trim).collect();
     if fields.len() == columns {
         Ok(fields)
     } else {
-        Err(format!(
-            "{} fields where the header has {columns}",
-            fields.len()
-        ))
+        Err(CycleProblem::FieldCount {
+            got: fields.len(),
+            expected: columns,
+        })
     }
 }
 
 /// A grade in percent as an angle [rad], refused beyond 45°.
-pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
+pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, CycleProblem> {
     if grade_pct.abs() > 100.0 {
-        Err(format!("grade {grade_pct} % is steeper than 45°"))
+        Err(CycleProblem::GradeTooSteep { grade_pct })
     } else {
         Ok((grade_pct / 100.0).atan())
     }
@@ -72,18 +154,15 @@ pub fn grade_pct_to_rad(grade_pct: f64) -> Result<f64, String> {
 /// (`grade_pc`) would otherwise be ignored without a word.
 pub fn refuse_unknown_columns(
     columns: &[&str],
-    known: &[&str],
+    known: &'static [&'static str],
     header: &str,
-) -> Result<(), String> {
+) -> Result<(), CycleProblem> {
     match columns.iter().find(|c| !known.contains(c)) {
         None => Ok(()),
-        Some(unknown) => Err(format!(
-            "unknown column `{unknown}` in `{header}` (the columns are {})",
-            known
-                .iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )),
+        Some(unknown) => Err(CycleProblem::UnknownColumn {
+            column: unknown.to_string(),
+            header: header.to_string(),
+            known,
+        }),
     }
 }

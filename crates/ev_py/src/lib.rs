@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use ev_model::config::{self, ConfigError};
-use ev_model::cycle::{Cycle as ModelCycle, CycleError};
+use ev_model::cycle::{Cycle as ModelCycle, CycleError, CycleProblem};
 use ev_model::model::performance::PerformanceSummary;
 use ev_model::model::{self, Caches, Inputs, Pedals, Prepared, State};
 use ev_model::route::Route;
@@ -50,7 +50,7 @@ fn parameter_error(py: Python<'_>, e: &ConfigError) -> PyErr {
     // Attribute setting on a fresh exception instance cannot fail.
     let _ = value.setattr("source", e.source.clone());
     let _ = value.setattr("key", e.key.clone());
-    let _ = value.setattr("reason", e.reason.clone());
+    let _ = value.setattr("reason", e.reason.to_string());
     err
 }
 
@@ -59,7 +59,7 @@ fn cycle_error(py: Python<'_>, e: &CycleError) -> PyErr {
     let value = err.value(py);
     let _ = value.setattr("source", e.source.clone());
     let _ = value.setattr("line", e.line);
-    let _ = value.setattr("reason", e.reason.clone());
+    let _ = value.setattr("reason", e.reason.to_string());
     err
 }
 
@@ -314,7 +314,7 @@ impl Cycle {
                 &CycleError {
                     source: source.clone(),
                     line: None,
-                    reason: format!("cannot read: {e}"),
+                    reason: CycleProblem::CannotRead(e),
                 },
             )
         })?;

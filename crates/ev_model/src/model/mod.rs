@@ -32,7 +32,7 @@ pub use ecm::{BatteryModel, EcmParams, EcmState};
 pub use efficiency_map::{EfficiencyMap, MapKind};
 pub use ledger::EnergyLedger;
 pub use motor::{EnvelopeRegion, MotorParams, TractionTorque};
-pub use params::{AuxiliaryParams, ParamError, Params};
+pub use params::{AuxiliaryParams, ParamError, ParamProblem, Params};
 pub use transmission::Drivetrain;
 pub use vehicle::{RoadLoad, RoadParams, VehicleParams};
 

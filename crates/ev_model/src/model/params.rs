@@ -33,18 +33,119 @@ pub struct Params {
     pub driver: DriverParams,
 }
 
-/// A parameter the model refuses: its key path and why.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{key}: {reason}")]
+/// A parameter the model refuses: its key path and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {problem}")]
 pub struct ParamError {
     pub key: String,
-    pub reason: String,
+    pub problem: ParamProblem,
 }
 
-fn refuse(key: &str, reason: impl Into<String>) -> ParamError {
+/// What is wrong with a parameter's value: the value got and the bound or rule it breaks.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamProblem {
+    #[error("must be a finite number, got {got}")]
+    NotFinite { got: f64 },
+    #[error("must be > 0, got {got}")]
+    NotPositive { got: f64 },
+    #[error("must be >= 0, got {got}")]
+    Negative { got: f64 },
+    #[error("an efficiency must be in (0, 1], got {got}")]
+    NotEfficiency { got: f64 },
+    #[error("must be in [0, 1], got {got}")]
+    NotFraction { got: f64 },
+    #[error("must be >= {min}, got {got}")]
+    BelowMin { min: f64, got: f64 },
+    #[error("must be <= {max}, got {got}")]
+    AboveMax { max: f64, got: f64 },
+    #[error("must be < {max}, got {got}")]
+    NotBelow { max: f64, got: f64 },
+    #[error("needs at least {needed} points")]
+    TooFewPoints { needed: usize },
+    /// A table whose length must match another's (`other`, by key).
+    #[error("has {got} values but {other} has {expected}")]
+    LengthMismatch {
+        got: usize,
+        other: &'static str,
+        expected: usize,
+    },
+    /// The torque envelope's speeds; `at` is the entry index.
+    #[error("must be strictly increasing in rpm: entry {at} ({got}) after {previous}")]
+    RpmNotIncreasing { at: usize, got: f64, previous: f64 },
+    #[error("entry {at} must be in [0, 1e6] N·m, got {got}")]
+    TorqueOutOfRange { at: usize, got: f64 },
+    #[error("must be 0 (the map covers the envelope from standstill), got {got}")]
+    MapNotFromStandstill { got: f64 },
+    #[error("must be strictly increasing: {got} after {previous}")]
+    NotIncreasing { got: f64, previous: f64 },
+    /// An efficiency-map axis ending short of the envelope (`what` names the envelope's bound).
+    #[error("the map must cover the torque envelope: it ends at {last}, {what} is {cover}")]
+    MapTooShort {
+        last: f64,
+        what: &'static str,
+        cover: f64,
+    },
+    #[error(
+        "has {got} cells, needs speed_rpm x torque_nm = {speeds} x {torques} = {} \
+         (row-major, one row per speed)",
+        .speeds * .torques
+    )]
+    MapCellCount {
+        got: usize,
+        speeds: usize,
+        torques: usize,
+    },
+    /// A map cell outside `rule` (an efficiency in (0, 1], a loss in [0, 1e9] W).
+    #[error("{rule}, got {got} (at {speed_rpm} rpm, {torque_nm} N·m)")]
+    MapCell {
+        rule: &'static str,
+        got: f64,
+        speed_rpm: f64,
+        torque_nm: f64,
+    },
+    #[error("cells_series and cells_parallel must be >= 1")]
+    NoCells,
+    #[error(
+        "{total} cells do not divide into {series} in series x {parallel} in parallel (= {})",
+        u64::from(*.series) * u64::from(*.parallel)
+    )]
+    CellsDoNotDivide {
+        total: u32,
+        series: u32,
+        parallel: u32,
+    },
+    #[error(
+        "{got} Ah disagrees with cells_parallel x cell_capacity_ah = {parallel} x {cell_ah} = {pack_ah} Ah"
+    )]
+    CapacityMismatch {
+        got: f64,
+        parallel: u32,
+        cell_ah: f64,
+        pack_ah: f64,
+    },
+    #[error(
+        "{got} V over {series} cells in series is {per_cell_v:.3} V per cell, outside the cell model's \
+         {low_v:.3}..{high_v:.3} V"
+    )]
+    NominalVoltage {
+        got: f64,
+        series: u32,
+        per_cell_v: f64,
+        low_v: f64,
+        high_v: f64,
+    },
+    #[error("must be below battery.soc_max ({got} >= {max})")]
+    SocMinNotBelowMax { got: f64, max: f64 },
+    #[error("must run from 0 to 1, got {first} to {last}")]
+    OcvSocSpan { first: f64, last: f64 },
+    #[error("an open-circuit voltage cannot fall as SOC rises: {got} V after {previous} V")]
+    OcvFalls { got: f64, previous: f64 },
+}
+
+fn refuse(key: &str, problem: ParamProblem) -> ParamError {
     ParamError {
         key: key.to_string(),
-        reason: reason.into(),
+        problem,
     }
 }
 
@@ -55,81 +156,70 @@ struct Check<'a> {
 }
 
 impl Check<'_> {
-    fn finite(self) -> Result<Self, ParamError> {
-        if self.value.is_finite() {
+    /// `self` if `ok`, else the key refused with the problem `problem(got)`.
+    fn require(
+        self,
+        ok: bool,
+        problem: impl FnOnce(f64) -> ParamProblem,
+    ) -> Result<Self, ParamError> {
+        if ok {
             Ok(self)
         } else {
-            Err(refuse(
-                self.key,
-                format!("must be a finite number, got {}", self.value),
-            ))
+            Err(refuse(self.key, problem(self.value)))
         }
+    }
+    fn finite(self) -> Result<Self, ParamError> {
+        let ok = self.value.is_finite();
+        self.require(ok, |got| ParamProblem::NotFinite { got })
     }
     fn positive(self) -> Result<Self, ParamError> {
         let s = self.finite()?;
-        if s.value > 0.0 {
-            Ok(s)
-        } else {
-            Err(refuse(s.key, format!("must be > 0, got {}", s.value)))
-        }
+        let ok = s.value > 0.0;
+        s.require(ok, |got| ParamProblem::NotPositive { got })
     }
     fn non_negative(self) -> Result<Self, ParamError> {
         let s = self.finite()?;
-        if s.value >= 0.0 {
-            Ok(s)
-        } else {
-            Err(refuse(s.key, format!("must be >= 0, got {}", s.value)))
-        }
+        let ok = s.value >= 0.0;
+        s.require(ok, |got| ParamProblem::Negative { got })
     }
     fn efficiency(self) -> Result<Self, ParamError> {
         let s = self.finite()?;
-        if s.value > 0.0 && s.value <= 1.0 {
-            Ok(s)
-        } else {
-            Err(refuse(
-                s.key,
-                format!("an efficiency must be in (0, 1], got {}", s.value),
-            ))
-        }
+        let ok = s.value > 0.0 && s.value <= 1.0;
+        s.require(ok, |got| ParamProblem::NotEfficiency { got })
     }
     fn fraction(self) -> Result<Self, ParamError> {
         let s = self.finite()?;
-        if (0.0..=1.0).contains(&s.value) {
-            Ok(s)
-        } else {
-            Err(refuse(s.key, format!("must be in [0, 1], got {}", s.value)))
-        }
+        let ok = (0.0..=1.0).contains(&s.value);
+        s.require(ok, |got| ParamProblem::NotFraction { got })
     }
     fn at_least(self, min: f64) -> Result<Self, ParamError> {
         let s = self.finite()?;
-        if s.value >= min {
-            Ok(s)
-        } else {
-            Err(refuse(s.key, format!("must be >= {min}, got {}", s.value)))
-        }
+        let ok = s.value >= min;
+        s.require(ok, |got| ParamProblem::BelowMin { min, got })
     }
     /// Upper bounds far beyond any road vehicle: they keep the arithmetic finite, not the design
     /// conventional.
     fn at_most(self, max: f64) -> Result<Self, ParamError> {
-        if self.value <= max {
-            Ok(self)
-        } else {
-            Err(refuse(
-                self.key,
-                format!("must be <= {max}, got {}", self.value),
-            ))
-        }
+        let ok = self.value <= max;
+        self.require(ok, |got| ParamProblem::AboveMax { max, got })
     }
     fn below(self, max: f64) -> Result<Self, ParamError> {
-        if self.value < max {
-            Ok(self)
-        } else {
-            Err(refuse(
-                self.key,
-                format!("must be < {max}, got {}", self.value),
-            ))
-        }
+        let ok = self.value < max;
+        self.require(ok, |got| ParamProblem::NotBelow { max, got })
     }
+}
+
+/// Tables (curves, map axes) need two points to interpolate between.
+const MIN_TABLE_POINTS: usize = 2;
+
+/// A table shorter than [`MIN_TABLE_POINTS`], refused.
+fn too_few_points(key: &str) -> ParamError {
+    refuse(
+        key,
+        ParamProblem::TooFewPoints {
+            needed: MIN_TABLE_POINTS,
+        },
+    )
 }
 
 fn check(key: &str, value: f64) -> Check<'_> {
@@ -186,29 +276,28 @@ impl Params {
             .at_most(1e6)?;
         check("motor.efficiency", m.efficiency).efficiency()?;
         check("motor.inverter_efficiency", m.inverter_efficiency).efficiency()?;
-        if m.torque_curve_rpm.len() < 2 {
-            return Err(refuse("motor.torque_curve_rpm", "needs at least 2 points"));
+        if m.torque_curve_rpm.len() < MIN_TABLE_POINTS {
+            return Err(too_few_points("motor.torque_curve_rpm"));
         }
         if m.torque_curve_rpm.len() != m.torque_curve_nm.len() {
             return Err(refuse(
                 "motor.torque_curve_nm",
-                format!(
-                    "has {} values but motor.torque_curve_rpm has {}",
-                    m.torque_curve_nm.len(),
-                    m.torque_curve_rpm.len()
-                ),
+                ParamProblem::LengthMismatch {
+                    got: m.torque_curve_nm.len(),
+                    other: "motor.torque_curve_rpm",
+                    expected: m.torque_curve_rpm.len(),
+                },
             ));
         }
         for (i, pair) in m.torque_curve_rpm.windows(2).enumerate() {
             if !(pair[0].is_finite() && pair[1].is_finite() && pair[1] > pair[0]) {
                 return Err(refuse(
                     "motor.torque_curve_rpm",
-                    format!(
-                        "must be strictly increasing in rpm: entry {} ({}) after {}",
-                        i + 1,
-                        pair[1],
-                        pair[0]
-                    ),
+                    ParamProblem::RpmNotIncreasing {
+                        at: i + 1,
+                        got: pair[1],
+                        previous: pair[0],
+                    },
                 ));
             }
         }
@@ -218,7 +307,7 @@ impl Params {
             if !(t.is_finite() && (0.0..=1e6).contains(&t)) {
                 return Err(refuse(
                     "motor.torque_curve_nm",
-                    format!("entry {i} must be in [0, 1e6] N·m, got {t}"),
+                    ParamProblem::TorqueOutOfRange { at: i, got: t },
                 ));
             }
         }
@@ -250,10 +339,10 @@ impl Params {
         key: &str,
         axis: &[f64],
         cover: f64,
-        what: &str,
+        what: &'static str,
     ) -> Result<(), ParamError> {
-        if axis.len() < 2 {
-            return Err(refuse(key, "needs at least 2 points"));
+        if axis.len() < MIN_TABLE_POINTS {
+            return Err(too_few_points(key));
         }
         for (i, &x) in axis.iter().enumerate() {
             check(&format!("{key}[{i}]"), x).finite()?;
@@ -261,29 +350,23 @@ impl Params {
         if axis[0] != 0.0 {
             return Err(refuse(
                 &format!("{key}[0]"),
-                format!(
-                    "must be 0 (the map covers the envelope from standstill), got {}",
-                    axis[0]
-                ),
+                ParamProblem::MapNotFromStandstill { got: axis[0] },
             ));
         }
         if let Some(i) = axis.windows(2).position(|p| p[1] <= p[0]) {
             return Err(refuse(
                 &format!("{key}[{}]", i + 1),
-                format!(
-                    "must be strictly increasing: {} after {}",
-                    axis[i + 1],
-                    axis[i]
-                ),
+                ParamProblem::NotIncreasing {
+                    got: axis[i + 1],
+                    previous: axis[i],
+                },
             ));
         }
         let last = axis[axis.len() - 1];
         if last < cover {
             return Err(refuse(
                 &format!("{key}[{}]", axis.len() - 1),
-                format!(
-                    "the map must cover the torque envelope: it ends at {last}, {what} is {cover}"
-                ),
+                ParamProblem::MapTooShort { last, what, cover },
             ));
         }
         Ok(())
@@ -296,7 +379,7 @@ impl Params {
         let map = &m.efficiency_map;
         // (key, cells, required) for the motoring and the generating table.
         type Tables<'a> = [(&'static str, &'a Vec<f64>, bool); 2];
-        let (tables, cell_ok, rule): (Tables, fn(f64) -> bool, &str) = match map.kind {
+        let (tables, cell_ok, rule): (Tables, fn(f64) -> bool, &'static str) = match map.kind {
             MapKind::None => return Ok(()),
             MapKind::Efficiency => (
                 [
@@ -337,23 +420,22 @@ impl Params {
             if table.len() != n_speed * n_torque {
                 return Err(refuse(
                     &key,
-                    format!(
-                        "has {} cells, needs speed_rpm x torque_nm = {n_speed} x {n_torque} = {} \
-                         (row-major, one row per speed)",
-                        table.len(),
-                        n_speed * n_torque
-                    ),
+                    ParamProblem::MapCellCount {
+                        got: table.len(),
+                        speeds: n_speed,
+                        torques: n_torque,
+                    },
                 ));
             }
             if let Some(k) = table.iter().position(|&x| !(x.is_finite() && cell_ok(x))) {
                 return Err(refuse(
                     &format!("{key}[{}][{}]", k / n_torque, k % n_torque),
-                    format!(
-                        "{rule}, got {} (at {} rpm, {} N·m)",
-                        table[k],
-                        map.speed_rpm[k / n_torque],
-                        map.torque_nm[k % n_torque]
-                    ),
+                    ParamProblem::MapCell {
+                        rule,
+                        got: table[k],
+                        speed_rpm: map.speed_rpm[k / n_torque],
+                        torque_nm: map.torque_nm[k % n_torque],
+                    },
                 ));
             }
         }
@@ -381,21 +463,16 @@ impl Params {
             .positive()?
             .at_most(1e6)?;
         if b.cells_series == 0 || b.cells_parallel == 0 {
-            return Err(refuse(
-                "battery.cells_series",
-                "cells_series and cells_parallel must be >= 1",
-            ));
+            return Err(refuse("battery.cells_series", ParamProblem::NoCells));
         }
         if u64::from(b.cells_series) * u64::from(b.cells_parallel) != u64::from(b.cells_total) {
             return Err(refuse(
                 "battery.cells_total",
-                format!(
-                    "{} cells do not divide into {} in series x {} in parallel (= {})",
-                    b.cells_total,
-                    b.cells_series,
-                    b.cells_parallel,
-                    u64::from(b.cells_series) * u64::from(b.cells_parallel)
-                ),
+                ParamProblem::CellsDoNotDivide {
+                    total: b.cells_total,
+                    series: b.cells_series,
+                    parallel: b.cells_parallel,
+                },
             ));
         }
         check("battery.nominal_capacity_ah", b.nominal_capacity_ah).positive()?;
@@ -403,10 +480,12 @@ impl Params {
         if (pack_ah - b.nominal_capacity_ah).abs() > 1e-6 * b.nominal_capacity_ah {
             return Err(refuse(
                 "battery.nominal_capacity_ah",
-                format!(
-                    "{} Ah disagrees with cells_parallel x cell_capacity_ah = {} x {} = {pack_ah} Ah",
-                    b.nominal_capacity_ah, b.cells_parallel, b.cell_capacity_ah
-                ),
+                ParamProblem::CapacityMismatch {
+                    got: b.nominal_capacity_ah,
+                    parallel: b.cells_parallel,
+                    cell_ah: b.cell_capacity_ah,
+                    pack_ah,
+                },
             ));
         }
         check("battery.nominal_voltage_v", b.nominal_voltage_v).positive()?;
@@ -417,11 +496,13 @@ impl Params {
         if !(low_v..=high_v).contains(&per_cell_v) {
             return Err(refuse(
                 "battery.nominal_voltage_v",
-                format!(
-                    "{} V over {} cells in series is {per_cell_v:.3} V per cell, outside the cell model's \
-                     {low_v:.3}..{high_v:.3} V",
-                    b.nominal_voltage_v, b.cells_series
-                ),
+                ParamProblem::NominalVoltage {
+                    got: b.nominal_voltage_v,
+                    series: b.cells_series,
+                    per_cell_v,
+                    low_v,
+                    high_v,
+                },
             ));
         }
         check("battery.usable_fraction", b.usable_fraction).efficiency()?;
@@ -434,10 +515,10 @@ impl Params {
         if b.soc_min >= b.soc_max {
             return Err(refuse(
                 "battery.soc_min",
-                format!(
-                    "must be below battery.soc_max ({} >= {})",
-                    b.soc_min, b.soc_max
-                ),
+                ParamProblem::SocMinNotBelowMax {
+                    got: b.soc_min,
+                    max: b.soc_max,
+                },
             ));
         }
         self.validate_ecm()
@@ -451,17 +532,17 @@ impl Params {
         }
         let e = &b.ecm;
         let (soc, ocv) = (&e.ocv_soc, &e.ocv_v);
-        if soc.len() < 2 {
-            return Err(refuse("battery.ecm.ocv_soc", "needs at least 2 points"));
+        if soc.len() < MIN_TABLE_POINTS {
+            return Err(too_few_points("battery.ecm.ocv_soc"));
         }
         if ocv.len() != soc.len() {
             return Err(refuse(
                 "battery.ecm.ocv_v",
-                format!(
-                    "has {} values but battery.ecm.ocv_soc has {}",
-                    ocv.len(),
-                    soc.len()
-                ),
+                ParamProblem::LengthMismatch {
+                    got: ocv.len(),
+                    other: "battery.ecm.ocv_soc",
+                    expected: soc.len(),
+                },
             ));
         }
         for (i, (&s, &v)) in soc.iter().zip(ocv).enumerate() {
@@ -473,31 +554,28 @@ impl Params {
         if soc[0] != 0.0 || soc[soc.len() - 1] != 1.0 {
             return Err(refuse(
                 "battery.ecm.ocv_soc",
-                format!(
-                    "must run from 0 to 1, got {} to {}",
-                    soc[0],
-                    soc[soc.len() - 1]
-                ),
+                ParamProblem::OcvSocSpan {
+                    first: soc[0],
+                    last: soc[soc.len() - 1],
+                },
             ));
         }
         if let Some(i) = soc.windows(2).position(|p| p[1] <= p[0]) {
             return Err(refuse(
                 &format!("battery.ecm.ocv_soc[{}]", i + 1),
-                format!(
-                    "must be strictly increasing: {} after {}",
-                    soc[i + 1],
-                    soc[i]
-                ),
+                ParamProblem::NotIncreasing {
+                    got: soc[i + 1],
+                    previous: soc[i],
+                },
             ));
         }
         if let Some(i) = ocv.windows(2).position(|p| p[1] < p[0]) {
             return Err(refuse(
                 &format!("battery.ecm.ocv_v[{}]", i + 1),
-                format!(
-                    "an open-circuit voltage cannot fall as SOC rises: {} V after {} V",
-                    ocv[i + 1],
-                    ocv[i]
-                ),
+                ParamProblem::OcvFalls {
+                    got: ocv[i + 1],
+                    previous: ocv[i],
+                },
             ));
         }
         // Upper bounds keep the arithmetic finite, as for the generic cell.

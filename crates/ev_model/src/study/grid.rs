@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::{RangeProblem, StudyError};
+
 /// Most points one grid may have: beyond this a typo (a step of 1e-9) is likelier than intent.
 pub const MAX_GRID_POINTS: usize = 1_000_000;
 
@@ -32,41 +34,48 @@ fn decimals(text: &str) -> Option<u32> {
 /// Parse `KEY=START:STOP:STEP` into an axis; `Ok(None)` if the value is not a range (a fixed
 /// `--set`). Values are `START + i·STEP` up to STOP inclusive, computed in the literals' own
 /// decimal scale so that `3:10:0.1` gives exactly the doubles `8.0`, `8.1`, … a user types.
-pub fn parse_axis(assignment: &str) -> Result<Option<Axis>, String> {
+pub fn parse_axis(assignment: &str) -> Result<Option<Axis>, StudyError> {
     let Some((key, value)) = assignment.split_once('=') else {
-        return Err(format!(
-            "`{assignment}` is not KEY=VALUE or KEY=START:STOP:STEP"
-        ));
+        return Err(StudyError::NotAssignment {
+            assignment: assignment.to_string(),
+        });
     };
     let key = key.trim();
     let parts: Vec<&str> = value.split(':').map(str::trim).collect();
     if parts.len() == 1 {
         return Ok(None);
     }
-    let bad = |why: String| Err(format!("--set {assignment}: {why}"));
+    let bad = |problem| {
+        Err(StudyError::BadRange {
+            assignment: assignment.to_string(),
+            problem,
+        })
+    };
     if parts.len() != 3 {
-        return bad("a range is START:STOP:STEP".into());
+        return bad(RangeProblem::NotThreeParts);
     }
     let mut numbers = [0.0; 3];
     for (n, text) in numbers.iter_mut().zip(&parts) {
         match text.parse::<f64>() {
             Ok(x) if x.is_finite() => *n = x,
-            _ => return bad(format!("`{text}` is not a finite number")),
+            _ => {
+                return bad(RangeProblem::NotFinite {
+                    text: text.to_string(),
+                })
+            }
         }
     }
     let [start, stop, step] = numbers;
     if step <= 0.0 {
-        return bad(format!("STEP must be > 0, got {step}"));
+        return bad(RangeProblem::StepNotPositive { step });
     }
     if start > stop {
-        return bad(format!("START ({start}) is above STOP ({stop})"));
+        return bad(RangeProblem::StartAboveStop { start, stop });
     }
     // The tolerance keeps a STOP that is a whole number of steps away despite rounding.
     let count_f = ((stop - start) / step + 1e-9).floor() + 1.0;
     if count_f > MAX_GRID_POINTS as f64 {
-        return bad(format!(
-            "{count_f} values, more than the {MAX_GRID_POINTS} a grid may have"
-        ));
+        return bad(RangeProblem::TooManyValues { count: count_f });
     }
     let count = count_f as usize;
     let scale = match (decimals(parts[0]), decimals(parts[2])) {
@@ -89,12 +98,13 @@ pub fn parse_axis(assignment: &str) -> Result<Option<Axis>, String> {
 
 impl Axis {
     /// This axis for a count key: refused unless every value is a whole number.
-    pub fn as_integer(mut self) -> Result<Self, String> {
-        if let Some(v) = self.values.iter().find(|v| v.fract() != 0.0) {
-            return Err(format!(
-                "--set {}={}: `{}` is a count, but the range gives {v}",
-                self.key, self.spec, self.key
-            ));
+    pub fn as_integer(mut self) -> Result<Self, StudyError> {
+        if let Some(&got) = self.values.iter().find(|v| v.fract() != 0.0) {
+            return Err(StudyError::FractionalCount {
+                key: self.key,
+                spec: self.spec,
+                got,
+            });
         }
         self.integer = true;
         Ok(self)
@@ -108,10 +118,10 @@ pub struct Grid {
 }
 
 impl Grid {
-    pub fn new(axes: Vec<Axis>) -> Result<Self, String> {
+    pub fn new(axes: Vec<Axis>) -> Result<Self, StudyError> {
         for (i, a) in axes.iter().enumerate() {
             if axes[..i].iter().any(|b| b.key == a.key) {
-                return Err(format!("`{}` is swept twice", a.key));
+                return Err(StudyError::SweptTwice { key: a.key.clone() });
             }
         }
         let grid = Self { axes };
@@ -121,9 +131,7 @@ impl Grid {
             .try_fold(1usize, |n, a| n.checked_mul(a.values.len()));
         match total {
             Some(n) if n <= MAX_GRID_POINTS => Ok(grid),
-            _ => Err(format!(
-                "the grid has more than the {MAX_GRID_POINTS} points a sweep may have"
-            )),
+            _ => Err(StudyError::TooManyPoints),
         }
     }
 
@@ -156,15 +164,15 @@ pub struct Shard {
 }
 
 impl Shard {
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, StudyError> {
         let parsed = text
             .split_once('/')
             .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
         match parsed {
             Some((k, n)) if n >= 1 && (1..=n).contains(&k) => Ok(Self { k, n }),
-            _ => Err(format!(
-                "--shard {text}: expected K/N with 1 <= K <= N (e.g. 2/8)"
-            )),
+            _ => Err(StudyError::BadShard {
+                text: text.to_string(),
+            }),
         }
     }
 
@@ -203,7 +211,17 @@ mod tests {
         let halves = parse_axis("battery.cells_parallel=60:61:0.5")
             .unwrap()
             .unwrap();
-        assert!(halves.as_integer().unwrap_err().contains("is a count"));
+        let fractional = halves.as_integer().unwrap_err();
+        assert!(
+            matches!(&fractional, StudyError::FractionalCount { key, got, .. }
+                if key == "battery.cells_parallel" && *got == 60.5),
+            "{fractional:?}"
+        );
+        assert_eq!(
+            fractional.to_string(),
+            "--set battery.cells_parallel=60:61:0.5: `battery.cells_parallel` is a count, \
+             but the range gives 60.5"
+        );
     }
 
     #[test]
@@ -224,16 +242,39 @@ mod tests {
 
     #[test]
     fn bad_ranges_and_shards_are_refused() {
-        assert!(parse_axis("k=1:2:0")
-            .unwrap_err()
-            .contains("STEP must be > 0"));
-        assert!(parse_axis("k=3:2:1").unwrap_err().contains("above STOP"));
-        assert!(parse_axis("k=1:x:1")
-            .unwrap_err()
-            .contains("not a finite number"));
-        assert!(parse_axis("k=1:2").unwrap_err().contains("START:STOP:STEP"));
+        let problem = |assignment: &str| match parse_axis(assignment) {
+            Err(StudyError::BadRange { problem, .. }) => problem,
+            other => panic!("{assignment}: {other:?}"),
+        };
+        assert_eq!(
+            problem("k=1:2:0"),
+            RangeProblem::StepNotPositive { step: 0.0 }
+        );
+        assert_eq!(
+            problem("k=3:2:1"),
+            RangeProblem::StartAboveStop {
+                start: 3.0,
+                stop: 2.0
+            }
+        );
+        assert_eq!(
+            problem("k=1:x:1"),
+            RangeProblem::NotFinite { text: "x".into() }
+        );
+        assert_eq!(problem("k=1:2"), RangeProblem::NotThreeParts);
+        assert_eq!(
+            parse_axis("k=1:2:0").unwrap_err().to_string(),
+            "--set k=1:2:0: STEP must be > 0, got 0"
+        );
+        assert!(matches!(
+            parse_axis("k"),
+            Err(StudyError::NotAssignment { assignment }) if assignment == "k"
+        ));
         assert_eq!(parse_axis("k=8").unwrap(), None);
-        assert!(Shard::parse("0/4").is_err());
+        assert!(matches!(
+            Shard::parse("0/4"),
+            Err(StudyError::BadShard { text }) if text == "0/4"
+        ));
         assert!(Shard::parse("5/4").is_err());
         assert_eq!(Shard::parse("2/4").unwrap(), Shard { k: 2, n: 4 });
     }

@@ -4,3 +4,6 @@
 pub mod grid;
 pub mod objective;
 pub mod sweep;
+
+mod error;
+pub use error::{ObjectiveProblem, RangeProblem, StudyError};

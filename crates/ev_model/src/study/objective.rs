@@ -7,6 +7,8 @@
 use serde::Serialize;
 use serde_json::{Map, Value};
 
+use super::{ObjectiveProblem, StudyError};
+
 /// A point as the sweep reports it: swept keys and summary keys by name.
 pub type Point = Map<String, Value>;
 
@@ -79,11 +81,12 @@ pub struct Objective {
 
 impl Objective {
     /// `min|max KEY [subject to KEY OP NUMBER [and KEY OP NUMBER]…]`, OP one of `<= >= < >`.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let bad = |why: &str| {
-            Err(format!(
-                "--objective \"{text}\": {why} (expected `min|max KEY [subject to KEY <= NUMBER and …]`)"
-            ))
+    pub fn parse(text: &str) -> Result<Self, StudyError> {
+        let bad = |problem| {
+            Err(StudyError::BadObjective {
+                text: text.to_string(),
+                problem,
+            })
         };
         let trimmed = text.trim();
         let (head, tail) = match trimmed.split_once(" subject to ") {
@@ -94,10 +97,10 @@ impl Objective {
         let sense = match words.first() {
             Some(&"min") => Sense::Min,
             Some(&"max") => Sense::Max,
-            _ => return bad("it starts with min or max"),
+            _ => return bad(ObjectiveProblem::NoSense),
         };
         if words.len() != 2 {
-            return bad("one key to minimize or maximize");
+            return bad(ObjectiveProblem::NotOneKey);
         }
         let mut constraints = Vec::new();
         for condition in tail.into_iter().flat_map(|t| t.split(" and ")) {
@@ -106,14 +109,20 @@ impl Objective {
                 .into_iter()
                 .find_map(|op| condition.split_once(op.text()).map(|(k, b)| (op, k, b)));
             let Some((op, key, bound)) = found else {
-                return bad(&format!("`{condition}` has no <=, >=, < or >"));
+                return bad(ObjectiveProblem::NoOperator {
+                    condition: condition.to_string(),
+                });
             };
             let key = key.trim();
             let Ok(bound) = bound.trim().parse::<f64>() else {
-                return bad(&format!("`{}` is not a number", bound.trim()));
+                return bad(ObjectiveProblem::BoundNotANumber {
+                    bound: bound.trim().to_string(),
+                });
             };
             if key.is_empty() || key.contains(char::is_whitespace) || !bound.is_finite() {
-                return bad(&format!("`{condition}` is not KEY OP NUMBER"));
+                return bad(ObjectiveProblem::NotKeyOpNumber {
+                    condition: condition.to_string(),
+                });
             }
             constraints.push(Constraint {
                 key: key.to_string(),
@@ -197,7 +206,11 @@ fn value_text(v: Option<f64>) -> String {
 
 /// Judge the valid points (those without an `error`) of a sweep. `swept` names the swept keys,
 /// to describe points. Refuses an objective naming a key no point has.
-pub fn evaluate(objective: &Objective, points: &[Point], swept: &[String]) -> Result<Best, String> {
+pub fn evaluate(
+    objective: &Objective,
+    points: &[Point],
+    swept: &[String],
+) -> Result<Best, StudyError> {
     let valid: Vec<&Point> = points.iter().filter(|p| !p.contains_key("error")).collect();
     let verdict = |satisfied, point: Option<&Point>, why: String| Best {
         objective: objective.text.clone(),
@@ -218,10 +231,9 @@ pub fn evaluate(objective: &Objective, points: &[Point], swept: &[String]) -> Re
         ));
     };
     if let Some(key) = objective.keys().find(|k| !has_key(first, k)) {
-        return Err(format!(
-            "--objective: the points have no key `{key}` (see the JSON point keys, e.g. wh_per_km, \
-             accel_0_50_s, top_speed_kmh, off_cycle.time_s)"
-        ));
+        return Err(StudyError::UnknownObjectiveKey {
+            key: key.to_string(),
+        });
     }
     let meets = |p: &Point| {
         objective
@@ -353,9 +365,28 @@ mod tests {
         assert_eq!(o.constraints.len(), 2);
         assert_eq!(o.constraints[1].op, Op::Ge);
         assert_eq!(o.constraints[1].bound, 80.0);
-        assert!(Objective::parse("lowest wh_per_km").is_err());
-        assert!(Objective::parse("min wh_per_km subject to x = 3").is_err());
-        assert!(Objective::parse("min wh_per_km subject to x <= y").is_err());
+        let problem = |text: &str| match Objective::parse(text) {
+            Err(StudyError::BadObjective { problem, .. }) => problem,
+            other => panic!("{text}: {other:?}"),
+        };
+        assert_eq!(problem("lowest wh_per_km"), ObjectiveProblem::NoSense);
+        assert_eq!(
+            problem("min wh_per_km subject to x = 3"),
+            ObjectiveProblem::NoOperator {
+                condition: "x = 3".into()
+            }
+        );
+        assert_eq!(
+            problem("min wh_per_km subject to x <= y"),
+            ObjectiveProblem::BoundNotANumber { bound: "y".into() }
+        );
+        assert_eq!(
+            Objective::parse("lowest wh_per_km")
+                .unwrap_err()
+                .to_string(),
+            "--objective \"lowest wh_per_km\": it starts with min or max \
+             (expected `min|max KEY [subject to KEY <= NUMBER and …]`)"
+        );
     }
 
     fn point(index: u64, g: f64, wh: f64, accel: Option<f64>) -> Point {
@@ -403,8 +434,9 @@ mod tests {
         );
         assert!(best.why.contains("g = 9.0"), "{}", best.why);
         let unknown = Objective::parse("min wh_per_kmh").unwrap();
-        assert!(evaluate(&unknown, &pts, &[])
-            .unwrap_err()
-            .contains("wh_per_kmh"));
+        assert!(matches!(
+            evaluate(&unknown, &pts, &[]),
+            Err(StudyError::UnknownObjectiveKey { key }) if key == "wh_per_kmh"
+        ));
     }
 }

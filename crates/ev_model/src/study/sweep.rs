@@ -15,6 +15,7 @@ use serde_yaml::Value as Yaml;
 
 use super::grid::{parse_axis, Grid, Shard};
 use super::objective::{evaluate, Best, Objective, Point};
+use super::StudyError;
 use crate::config;
 use crate::cycle::Cycle;
 use crate::sim::{self, RunOptions, Summary};
@@ -160,9 +161,9 @@ impl SweepSpec {
         dt_s: f64,
         until_empty: bool,
         objective: Option<&str>,
-    ) -> Result<(Self, Yaml, String), String> {
+    ) -> Result<(Self, Yaml, String), StudyError> {
         let (text, source) = match params_file {
-            Some(path) => config::read(path).map_err(|e| e.to_string())?,
+            Some(path) => config::read(path)?,
             None => (
                 crate::model::Params::SAFARI_YAML.to_string(),
                 config::EMBEDDED_SAFARI.to_string(),
@@ -187,7 +188,7 @@ impl SweepSpec {
         dt_s: f64,
         until_empty: bool,
         objective: Option<&str>,
-    ) -> Result<(Self, Yaml, String), String> {
+    ) -> Result<(Self, Yaml, String), StudyError> {
         let mut fixed = Vec::new();
         let mut axes = Vec::new();
         for assignment in sets {
@@ -197,15 +198,14 @@ impl SweepSpec {
             }
         }
         let (base_tree, source) =
-            config::load_tree_text(base.text, base.source, "vehicle_plant", &fixed)
-                .map_err(|e| e.to_string())?;
+            config::load_tree_text(base.text, base.source, "vehicle_plant", &fixed)?;
         // A misspelt key would make every point fail the same way: refuse it once, up front.
         let keys = fixed
             .iter()
             .filter_map(|a| a.split_once('=').map(|(k, _)| k.trim()))
             .chain(axes.iter().map(|a| a.key.as_str()));
         for key in keys {
-            config::check_key(&base_tree, key).map_err(|e| format!("--set: {e}"))?;
+            config::check_key(&base_tree, key).map_err(StudyError::SetKey)?;
         }
         let axes = axes
             .into_iter()
@@ -218,10 +218,7 @@ impl SweepSpec {
             })
             .collect::<Result<Vec<_>, _>>()?;
         if !(dt_s > 0.0 && dt_s <= sim::MAX_DT_S) {
-            return Err(format!(
-                "--dt must be in (0, {}] s, got {dt_s}",
-                sim::MAX_DT_S
-            ));
+            return Err(StudyError::BadDt { got: dt_s });
         }
         if let Some(text) = objective {
             Objective::parse(text)?;
@@ -250,7 +247,11 @@ impl SweepSpec {
 
     /// The result of a run from its evaluated `points` (in the order of [`Self::indices`]):
     /// the objective's verdict for a whole grid (a shard cannot know the best).
-    pub fn finish(&self, shard: Option<Shard>, points: Vec<Point>) -> Result<SweepOutput, String> {
+    pub fn finish(
+        &self,
+        shard: Option<Shard>,
+        points: Vec<Point>,
+    ) -> Result<SweepOutput, StudyError> {
         let objective = self
             .objective
             .as_deref()
@@ -291,41 +292,50 @@ impl SweepOutput {
 
 /// Join shard outputs (`(file name, JSON)`) into the result one run over the whole grid gives.
 /// Refuses shards of different sweeps, a point given twice, and a grid left incomplete.
-pub fn merge(files: &[(String, Json)]) -> Result<SweepOutput, String> {
+pub fn merge(files: &[(String, Json)]) -> Result<SweepOutput, StudyError> {
     let Some((first_name, first)) = files.first() else {
-        return Err("sweep merge: no files given".into());
+        return Err(StudyError::NoFiles);
     };
-    let spec_of = |name: &str, json: &Json| -> Result<SweepSpec, String> {
+    let spec_of = |name: &str, json: &Json| -> Result<SweepSpec, StudyError> {
         let sweep = json
             .get("sweep")
-            .ok_or_else(|| format!("{name}: not a sweep output (no `sweep` key)"))?;
-        serde_json::from_value(sweep.clone())
-            .map_err(|e| format!("{name}: `sweep` is not a sweep description: {e}"))
+            .ok_or_else(|| StudyError::NotSweepOutput {
+                file: name.to_string(),
+            })?;
+        serde_json::from_value(sweep.clone()).map_err(|error| StudyError::NotSweepDescription {
+            file: name.to_string(),
+            error,
+        })
     };
     let spec = spec_of(first_name, first)?;
     let mut slots: Vec<Option<(Point, &str)>> = vec![None; spec.grid_points];
     for (name, json) in files {
         if spec_of(name, json)? != spec {
-            return Err(format!(
-                "{name}: a different sweep from {first_name} (parameters, grid, cycle, dt or objective differ)"
-            ));
+            return Err(StudyError::DifferentSweep {
+                file: name.clone(),
+                first: first_name.clone(),
+            });
         }
         let points = json
             .get("points")
             .and_then(Json::as_array)
-            .ok_or_else(|| format!("{name}: no `points` list"))?;
+            .ok_or_else(|| StudyError::NoPoints { file: name.clone() })?;
         for p in points {
             let Some(point) = p.as_object() else {
-                return Err(format!("{name}: a point is not an object"));
+                return Err(StudyError::PointNotObject { file: name.clone() });
             };
             let index = point
                 .get("index")
                 .and_then(Json::as_u64)
                 .map(|i| i as usize)
                 .filter(|&i| i < spec.grid_points)
-                .ok_or_else(|| format!("{name}: a point has no valid `index`"))?;
+                .ok_or_else(|| StudyError::NoValidIndex { file: name.clone() })?;
             if let Some((_, other)) = &slots[index] {
-                return Err(format!("point {index} is in both {other} and {name}"));
+                return Err(StudyError::PointTwice {
+                    index,
+                    first: other.to_string(),
+                    second: name.clone(),
+                });
             }
             slots[index] = Some((point.clone(), name));
         }
@@ -334,14 +344,10 @@ pub fn merge(files: &[(String, Json)]) -> Result<SweepOutput, String> {
         .filter(|&i| slots[i].is_none())
         .collect();
     if !missing.is_empty() {
-        let shown: Vec<String> = missing.iter().take(10).map(usize::to_string).collect();
-        return Err(format!(
-            "sweep merge: {} of {} grid points are missing (indices {}{}): a shard is missing or failed",
-            missing.len(),
-            spec.grid_points,
-            shown.join(", "),
-            if missing.len() > 10 { ", …" } else { "" }
-        ));
+        return Err(StudyError::MissingPoints {
+            missing,
+            total: spec.grid_points,
+        });
     }
     let points: Vec<Point> = slots.into_iter().flatten().map(|(p, _)| p).collect();
     let best = match &spec.objective {
