@@ -9,6 +9,11 @@
 //! - [`config`]: parameter files (ROS 2 parameter-file shape) and `key=value` overrides.
 //! - [`study`]: sweep grids, objectives and the evaluation of one grid point.
 //! - [`catalog`]: every parameter key with its unit and description.
+//!
+//! Refusals are enums whose variants carry the data (the key, the value got, the bound, the
+//! line): [`config::ConfigProblem`] inside [`config::ConfigError`], [`model::ParamProblem`],
+//! [`cycle::CycleProblem`] inside [`cycle::CycleError`], [`study::StudyError`]. Their `Display`
+//! is the message the CLI prints.
 
 pub mod catalog;
 pub mod config;
