@@ -51,8 +51,9 @@ pub enum ReferenceError {
     #[error("{trace}: not a usable speed trace")]
     Trace {
         trace: String,
+        // Boxed: a cycle's refusal carries its text, and every node's `Result` carries this.
         #[source]
-        source: CycleError,
+        source: Box<CycleError>,
     },
 }
 
@@ -165,8 +166,10 @@ pub fn load_cycle(dir: &Path, topic: Option<&str>) -> Result<Cycle, ReferenceErr
             .expect("write to String");
     }
     let trace = format!("{}:{topic}", dir.display());
-    let mut cycle =
-        Cycle::parse_csv(&csv, &trace).map_err(|source| ReferenceError::Trace { trace, source })?;
+    let mut cycle = Cycle::parse_csv(&csv, &trace).map_err(|source| ReferenceError::Trace {
+        trace,
+        source: Box::new(source),
+    })?;
     cycle.name = format!(
         "{}{}",
         dir.file_name().unwrap_or_default().to_string_lossy(),
