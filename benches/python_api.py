@@ -84,6 +84,13 @@ def ev_plant_sweep_s(dt_s: float, workers: int) -> float:
     return elapsed
 
 
+def refusal_text(error: str) -> str:
+    """The innermost reason of a FASTSim solver error (its text nests the call chain, then a
+    backtrace)."""
+    lines = [l.strip() for l in error.splitlines() if l.strip()]
+    return next((l.rstrip("]") for l in lines if "exceeds" in l), lines[0] if lines else "")
+
+
 def fastsim_sweep_s() -> dict:
     """The same 1000 masses through FASTSim's Python API, one SimDrive each (benches/fastsim_wltc.py
     builds the vehicle), sequentially: FASTSim's Python API has no sweep of its own."""
@@ -100,12 +107,23 @@ def fastsim_sweep_s() -> dict:
     sim_params["trace_miss_opts"] = "Allow"
     sp = fs.SimParams.from_dict(sim_params)
     masses = np.arange(1000.0, 2000.0, 1.0)
+    refused = []  # FASTSim's solver stops on some vehicles; counted, as ev_plant's refusals are
+    first_reason = None
     t0 = time.perf_counter()
     for mass in masses:
         base["mass_kilograms"] = float(mass)
         veh = fs.Vehicle.from_yaml(yaml.safe_dump(base, sort_keys=False))
-        fs.SimDrive(veh, cyc, sp).run()
-    return {"fastsim_version": fs.__version__, "seconds": time.perf_counter() - t0}
+        try:
+            fs.SimDrive(veh, cyc, sp).run()
+        except RuntimeError as e:
+            refused.append(float(mass))
+            first_reason = first_reason or refusal_text(str(e))
+    return {
+        "fastsim_version": fs.__version__,
+        "seconds": time.perf_counter() - t0,
+        "refused_masses_kg": refused,
+        "first_refusal": first_reason,
+    }
 
 
 def main() -> int:
@@ -132,11 +150,13 @@ def main() -> int:
     fresh = [fresh_bytes_per_s(1_800_000 * 23 * 8) for _ in range(args.rounds)]
     sweeps = {"ev_plant_dt_0.01_s_1_worker": [], "ev_plant_dt_0.01_s_2_workers": [], "ev_plant_dt_0.1_s_2_workers": [], "fastsim_1_s": []}
     fastsim_version = None
+    fastsim_refused = None
     for _ in range(args.sweep_rounds):
         sweeps["ev_plant_dt_0.01_s_1_worker"].append(ev_plant_sweep_s(0.01, 1))
         if args.fastsim:
             f = fastsim_sweep_s()
             fastsim_version = f["fastsim_version"]
+            fastsim_refused = {"masses_kg": f["refused_masses_kg"], "first": f["first_refusal"]}
             sweeps["fastsim_1_s"].append(f["seconds"])
         sweeps["ev_plant_dt_0.01_s_2_workers"].append(ev_plant_sweep_s(0.01, 2))
         sweeps["ev_plant_dt_0.1_s_2_workers"].append(ev_plant_sweep_s(0.1, 2))
@@ -156,6 +176,7 @@ def main() -> int:
         "sweep_points": SWEEP_POINTS,
         "sweep_s": {k: med(v) for k, v in sweeps.items() if v},
         "fastsim_version": fastsim_version,
+        "fastsim_refused": fastsim_refused,
         "cpu_count": os.cpu_count(),
         "loadavg_at_start": load_start,
         "loadavg_at_end": os.getloadavg(),
@@ -225,12 +246,20 @@ def table(out: dict, args: argparse.Namespace) -> str:
         ),
     ]
     if "fastsim_1_s" in sweep:
+        refused = out["fastsim_refused"]["masses_kg"]
+        said = (
+            f"; its solver stopped on {len(refused)} of them ({min(refused):.0f}–{max(refused):.0f} kg; "
+            f"the first: \"{out['fastsim_refused']['first']}\")"
+            if refused
+            else ""
+        )
         rows.append(
             (
                 f"the same {out['sweep_points']} masses through FASTSim {out['fastsim_version']}'s Python API "
                 "(one `SimDrive` per vehicle, its 1 s step), wall",
                 f"{sweep['fastsim_1_s']:.2f} s: "
-                f"{sweep['fastsim_1_s'] / sweep['ev_plant_dt_0.01_s_1_worker']:.1f}× ev_plant's 1-worker time at 10 ms steps",
+                f"{sweep['fastsim_1_s'] / sweep['ev_plant_dt_0.01_s_1_worker']:.1f}× ev_plant's 1-worker time at 10 ms steps"
+                + said,
                 "",
                 "",
             )
