@@ -17,6 +17,7 @@ pub mod compare;
 pub mod error;
 pub mod fuzzing;
 pub mod measured;
+pub mod nodes;
 pub mod plot;
 pub mod report;
 pub mod ros;

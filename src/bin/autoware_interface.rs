@@ -3,8 +3,9 @@
 use std::process::ExitCode;
 
 use ev_plant::autoware::node;
+use ev_plant::nodes;
 use ev_plant::ros::node as ros_node;
 
 fn main() -> ExitCode {
-    ros_node::main(node::doc(), node::run)
+    ros_node::main(node::doc(), nodes::parameter_names, node::run)
 }

@@ -2,8 +2,9 @@
 
 use std::process::ExitCode;
 
+use ev_plant::nodes;
 use ev_plant::ros::{drive_cycle, node};
 
 fn main() -> ExitCode {
-    node::main(drive_cycle::doc(), drive_cycle::run)
+    node::main(drive_cycle::doc(), nodes::parameter_names, drive_cycle::run)
 }

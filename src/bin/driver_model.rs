@@ -2,8 +2,9 @@
 
 use std::process::ExitCode;
 
+use ev_plant::nodes;
 use ev_plant::ros::{driver, node};
 
 fn main() -> ExitCode {
-    node::main(driver::doc(), driver::run)
+    node::main(driver::doc(), nodes::parameter_names, driver::run)
 }

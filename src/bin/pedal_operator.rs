@@ -2,8 +2,9 @@
 
 use std::process::ExitCode;
 
+use ev_plant::nodes;
 use ev_plant::ros::{node, operator};
 
 fn main() -> ExitCode {
-    node::main(operator::doc(), operator::run)
+    node::main(operator::doc(), nodes::parameter_names, operator::run)
 }

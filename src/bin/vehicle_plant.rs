@@ -2,8 +2,9 @@
 
 use std::process::ExitCode;
 
+use ev_plant::nodes;
 use ev_plant::ros::{node, plant};
 
 fn main() -> ExitCode {
-    node::main(plant::doc(), plant::run)
+    node::main(plant::doc(), nodes::parameter_names, plant::run)
 }

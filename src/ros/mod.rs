@@ -42,24 +42,3 @@ pub mod security;
 pub mod stall;
 
 pub use node_error::NodeError;
-
-/// Every node parameter of the nodes (model parameters excluded): what a shared parameter file
-/// may hold besides the model's keys.
-pub fn node_parameter_names() -> Vec<&'static str> {
-    use params::ParamTable;
-    let mut names: Vec<&'static str> = [
-        plant::PlantParams::table(),
-        driver::DriverParams::table(),
-        drive_cycle::DriveCycleParams::table(),
-        operator::OperatorParams::table(),
-        crate::autoware::node::AutowareParams::table(),
-        node::CommonParams::table(),
-    ]
-    .iter()
-    .flatten()
-    .map(|p| p.name)
-    .collect();
-    names.sort_unstable();
-    names.dedup();
-    names
-}

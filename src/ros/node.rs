@@ -193,10 +193,12 @@ fn parse_level(text: &str) -> Option<LogLevel> {
 
 impl RosNode {
     /// Create the node `default_name` (unless `__node` renames it) with its parameters
-    /// `specs` (plus the model's when `with_model`).
+    /// `specs` (plus the model's when `with_model`); `foreign` names the other nodes' parameters,
+    /// which a shared parameter file may hold.
     pub fn create(
         doc: &NodeDoc,
         args: RosArgs,
+        foreign: &[&str],
     ) -> Result<(Self, Spinner, ParamServices), NodeError> {
         if let Some(extra) = args.other.first() {
             return Err(NodeError::UnexpectedArgument {
@@ -218,9 +220,8 @@ impl RosNode {
         })?;
         let fully_qualified = node_name.fully_qualified_name();
         let specs = doc.all_params();
-        let foreign = super::node_parameter_names();
         let params =
-            ParamHandle::resolve(specs, with_model, &foreign, &args.params, &fully_qualified)?;
+            ParamHandle::resolve(specs, with_model, foreign, &args.params, &fully_qualified)?;
         let min_level = match &args.log_level {
             Some(text) => parse_level(text).ok_or_else(|| NodeError::LogLevel {
                 level: text.clone(),
@@ -421,8 +422,9 @@ pub async fn shutdown_signal() -> &'static str {
 /// The `main` of every node executable: print `--help`, or create the node, spin it and serve its
 /// parameters, run `body` until it returns (normally on a signal), then stop the spinner and drop
 /// the node so that peers hear it leave. An error ends as one `[FATAL]` line: the error and its
-/// sources ([`chain`]), after the node's name when `body` failed.
-pub fn main<F, Fut, E>(doc: NodeDoc, body: F) -> ExitCode
+/// sources ([`chain`]), after the node's name when `body` failed. `foreign` lists every node's
+/// parameters (`crate::nodes::parameter_names`: the executables know the set, this module does not).
+pub fn main<F, Fut, E>(doc: NodeDoc, foreign: fn() -> Vec<&'static str>, body: F) -> ExitCode
 where
     F: FnOnce(RosNode) -> Fut,
     Fut: Future<Output = Result<(), E>>,
@@ -451,7 +453,8 @@ where
         }
     };
     let result = runtime.block_on(async {
-        let (node, spinner, services) = RosNode::create(&doc, args).map_err(|e| chain(&e))?;
+        let (node, spinner, services) =
+            RosNode::create(&doc, args, &foreign()).map_err(|e| chain(&e))?;
         let spin = tokio::spawn(spinner.spin());
         let serve = tokio::spawn(services.serve(node.params.clone()));
         let name = node.name.clone();
@@ -487,7 +490,7 @@ mod tests {
             example: "",
         };
         let parsed = RosArgs::parse(args.iter().copied()).unwrap();
-        match RosNode::create(&doc, parsed) {
+        match RosNode::create(&doc, parsed, &[]) {
             Ok(_) => panic!("{args:?}: created"),
             Err(e) => chain(&e),
         }
