@@ -22,7 +22,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from marked import replace_block
+from marked import load_text, report
 
 CRITERION = [
     "step/model_1000_steps",
@@ -84,15 +84,11 @@ def main() -> int:
         "loadavg_at_start": load_start,
         "loadavg_at_end": os.getloadavg(),
     }
-    json.dump(out, sys.stdout, indent=1)
-    print()
-    if args.update:
-        replace_block(args.update, "compare_builds", table(out, args))
+    report(out, args.update, "compare_builds", lambda: table(out, args))
     return 0
 
 
 def table(out: dict, args: argparse.Namespace) -> str:
-    load = lambda l: " ".join(f"{x:.2f}" for x in l)  # noqa: E731
     s = out["simulate_steps_per_s"]
     rows = [
         (
@@ -113,7 +109,7 @@ def table(out: dict, args: argparse.Namespace) -> str:
         f"`benches/compare_builds.py --rounds {args.rounds}`: {args.label_old} against "
         f"{args.label_new}, medians of {args.rounds} interleaved rounds (criterion: "
         f"{args.measurement_s} s of measurement a benchmark a round); load average "
-        f"{load(out['loadavg_at_start'])} at the start, {load(out['loadavg_at_end'])} at the end.",
+        f"{load_text(out['loadavg_at_start'])} at the start, {load_text(out['loadavg_at_end'])} at the end.",
         "",
         f"| what | {args.label_old} | {args.label_new} | new against old |",
         "| --- | --- | --- | --- |",

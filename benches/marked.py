@@ -3,8 +3,10 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
+from typing import Callable, Optional
 
 
 def replace_block(path: Path, name: str, text: str) -> None:
@@ -14,3 +16,16 @@ def replace_block(path: Path, name: str, text: str) -> None:
         sys.exit(f"{path}: no {begin} … {end} markers")
     head, rest = doc.split(begin, 1)
     path.write_text(f"{head}{begin}\n{text}\n{end}{rest.split(end, 1)[1]}")
+
+
+def report(out: dict, update: Optional[Path], name: str, table: Callable[[], str]) -> None:
+    """A benchmark's figures as JSON on stdout and, with --update, its table in the Markdown file."""
+    json.dump(out, sys.stdout, indent=1)
+    print()
+    if update:
+        replace_block(update, name, table())
+
+
+def load_text(load: list) -> str:
+    """A load average as /proc/loadavg writes it."""
+    return " ".join(f"{x:.2f}" for x in load)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import ev_plant
-from marked import replace_block
+from marked import load_text, report
 
 REPO = Path(__file__).resolve().parent.parent
 # The sweep: 1000 masses, a parameter both models have (FASTSim has no gear ratio).
@@ -181,10 +181,7 @@ def main() -> int:
         "loadavg_at_start": load_start,
         "loadavg_at_end": os.getloadavg(),
     }
-    json.dump(out, sys.stdout, indent=1)
-    print()
-    if args.update:
-        replace_block(args.update, "python_api", table(out, args))
+    report(out, args.update, "python_api", lambda: table(out, args))
     return 0
 
 
@@ -193,7 +190,6 @@ def table(out: dict, args: argparse.Namespace) -> str:
     cycle_steps = ev_plant.Cycle(out["cycle"]).duration_s / 0.01
     cli_rate = cycle_steps / out["cli_drive_s"]
     sweep = out["sweep_s"]
-    load = lambda l: " ".join(f"{x:.2f}" for x in l)  # noqa: E731
     verdict = lambda ok: "met" if ok else "**not met**"  # noqa: E731
     rows = [
         (
@@ -267,8 +263,8 @@ def table(out: dict, args: argparse.Namespace) -> str:
     lines = [
         f"`benches/python_api.py --rounds {args.rounds}{' --fastsim' if args.fastsim else ''}` "
         f"(run by `benches/run.sh`): medians of {args.rounds} interleaved rounds (sweeps: "
-        f"{args.sweep_rounds}); load average {load(out['loadavg_at_start'])} at the start, "
-        f"{load(out['loadavg_at_end'])} at the end ({out['cpu_count']} cores).",
+        f"{args.sweep_rounds}); load average {load_text(out['loadavg_at_start'])} at the start, "
+        f"{load_text(out['loadavg_at_end'])} at the end ({out['cpu_count']} cores).",
         "",
         "| what | measured | target | |",
         "| --- | --- | --- | --- |",
