@@ -433,7 +433,7 @@ fn run_error(e: RunError, pending: Option<PyErr>) -> PyErr {
 }
 
 /// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL. Inlined
-/// into the drive loop: a call on every step costs the loop its registers (≈ 30 % of its time).
+/// into the drive loop: a call on every step would keep the loop's state out of registers.
 #[inline(always)]
 fn signal_pending(steps: u64, pending: &mut Option<PyErr>) -> bool {
     steps.is_multiple_of(SIGNAL_CHECK_STEPS) && check_signals(pending)
