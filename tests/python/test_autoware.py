@@ -69,15 +69,21 @@ class LockstepAnswerer:
     """Answers each new message on `topic` (once per stamp) with `make(stamp, message)`, published
     on `out_topic`: the controller side of a lockstep loop."""
 
-    def __init__(self, probe, in_type, topic, out_type, out_topic, make, stamp=lambda m: m.header.stamp):
+    def __init__(self, probe, in_type, topic, out_type, out_topic, make, stamp=lambda m: m.header.stamp,
+                 ready=lambda: True):
         self.publisher = probe.publisher(out_type, out_topic, depth=100)
         self.make = make
         self.stamp = stamp
+        # Until `ready()`, no answer: a lockstep plant then republishes its first state, and the
+        # test's recorders that matched the writers late still hear step 0.
+        self.ready = ready
         self.answered = {}
         self.lock = threading.Lock()
         probe.node.create_subscription(in_type, topic, self._on, 100)
 
     def _on(self, msg):
+        if not self.ready():
+            return
         stamp = self.stamp(msg)
         key = stamp.sec * 1_000_000_000 + stamp.nanosec
         with self.lock:
@@ -142,8 +148,10 @@ def test_a_velocity_profile_is_followed_within_a_tenth_and_traces_the_bicycle_ci
     batteries = probe.subscribe(t["BatteryStatus"], "/vehicle/status/battery_charge", depth=10000)
     accels = probe.subscribe(t["AccelWithCovarianceStamped"], "/localization/acceleration", depth=10000)
     modes = probe.subscribe(t["ControlModeReport"], "/vehicle/status/control_mode", depth=10000)
+    # Every recorder compared stamp by stamp must hear step 0 before the loop starts.
+    recorders = (states, reports, odoms, tfs, accels)
     LockstepAnswerer(probe, t["VelocityReport"], "/vehicle/status/velocity_status", t["Control"],
-                     "/control/command/control_cmd", control)
+                     "/control/command/control_cmd", control, ready=lambda: all(r.count() for r in recorders))
     summary_path = tmp_path / "plant.json"
     plant = spawn([bins["vehicle_plant"], *ros_args("lockstep:=true", f"end_time_s:={end_s}",
                                                     f"summary_file:={summary_path}")],
