@@ -35,7 +35,7 @@ use ev_plant::ros::plant_bag::default_frames;
 use ev_plant::ros::plant_topics::{
     Dds, MakeWriter, OutputMessage, OutputWriters, StepReport, Topic, CLOCK, OUTPUTS,
 };
-use ev_plant::ros::report::{self, Frames, StepContext};
+use ev_plant::ros::report::{Frames, StepContext};
 use ev_plant::ros::{context, plant};
 use ev_plant::sim::step_ns;
 use ev_plant::stepper::{Command, Stepper};
@@ -200,7 +200,7 @@ fn create_car(
     };
     let pubs = CarPublishers::create(&mut make, |i| topics.iter().any(|t| t == OUTPUTS[i].name))?;
     let stepper = Stepper::new(params, dt_s, 1);
-    let last = report::outputs_at_rest(params, &stepper.state);
+    let last = Outputs::at_rest(params, &stepper.state);
     Ok(Car {
         pubs,
         stepper,

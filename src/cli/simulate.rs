@@ -11,11 +11,11 @@ use clap::Args;
 use ev_plant::bag::{BagWriter, WriterOptions};
 use ev_plant::config;
 use ev_plant::cycle::{self, Cycle};
-use ev_plant::model::{Params, State};
+use ev_plant::model::{Outputs, Params, State};
 use ev_plant::output::{write_file, AtomicFile};
 use ev_plant::ros::node::shutdown_signal;
 use ev_plant::ros::plant_bag::{default_frames, PlantTopics};
-use ev_plant::ros::report::{self, StepContext};
+use ev_plant::ros::report::StepContext;
 use ev_plant::route::Route;
 use ev_plant::sim::{self, Record, RunOptions, Summary};
 use ev_plant::trace::RunTrace;
@@ -431,7 +431,7 @@ impl OfflineBag {
         let mut writer = BagWriter::create(dir, options)?;
         let mut topics = PlantTopics::add(&mut writer, &namespace, default_frames())?;
         let state = State::new(params);
-        let rest = report::outputs_at_rest(params, &state);
+        let rest = Outputs::at_rest(params, &state);
         let ctx = StepContext {
             stamp_ns: 0,
             reference_mps: ev_plant::cycle::CycleCursor::default()

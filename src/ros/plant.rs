@@ -51,7 +51,7 @@ use super::params::{node_parameters, ParamHandle, ParamTable, Range};
 use super::plant_topics::{
     self, Dds, MakeWriter, OutputMessage, OutputWriters, StepReport, Topic, CLOCK, OUTPUTS,
 };
-use super::report::{self, Frames, StepContext};
+use super::report::{Frames, StepContext};
 use super::safety::{self, check_pedals, check_reference, CommandGate, Freshness};
 use super::stall::{StallParams, StallWatch};
 
@@ -355,7 +355,7 @@ impl Plant {
         };
         let end_s = own.end_time_s;
         let stepper = Stepper::new(&model, tick_dt_s, substeps);
-        let last = report::outputs_at_rest(&model, &stepper.state);
+        let last = Outputs::at_rest(&model, &stepper.state);
         let soc_start = stepper.state.battery.soc;
         let mut plant = Self {
             node_name: format!("{}/{}", node.namespace.trim_end_matches('/'), node.name),

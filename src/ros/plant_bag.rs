@@ -163,7 +163,7 @@ mod tests {
             accelerator: 0.5,
             ..Inputs::default()
         };
-        let mut out = report::outputs_at_rest(&params, &state);
+        let mut out = Outputs::at_rest(&params, &state);
         for _ in 0..50 {
             out = model::step(&params, &mut state, &mut caches, &inputs, 0.01);
         }

@@ -2,7 +2,7 @@
 //! `Clock` (built in the table of `super::plant_topics`), no physics (everything is read from
 //! the model's [`State`] and [`Outputs`]).
 
-use crate::model::{Limits, Outputs, Params, Pedals, State};
+use crate::model::{Outputs, Params, Pedals, State};
 
 use super::msgs::{
     battery_state as bs, BatteryState, Header, Odometry, Time, Vector3, VehicleState,
@@ -29,23 +29,6 @@ pub struct StepContext {
     pub command_timed_out: bool,
     pub rejected_commands: u32,
     pub clamped_commands: u32,
-}
-
-/// Before the first step there are no outputs: the state at rest, the pack at its open-circuit
-/// voltage (no current flows).
-pub fn outputs_at_rest(params: &Params, state: &State) -> Outputs {
-    let cell_v = state.cell_rest_voltage_v(params);
-    let mut out = Outputs {
-        speed_mps: state.speed_mps,
-        distance_m: state.distance_m,
-        soc: state.battery.soc,
-        // A plant that starts full (or empty) says so before its first step.
-        limits: Limits::at_soc(state.battery.soc, &params.battery),
-        ..Outputs::default()
-    };
-    out.battery.cell_voltage_v = cell_v;
-    out.battery.pack_voltage_v = cell_v * f64::from(params.battery.cells_series);
-    out
 }
 
 pub fn vehicle_state(
@@ -170,10 +153,10 @@ mod tests {
     use super::*;
     use crate::config;
 
-    fn at_rest(overrides: &[&str]) -> Limits {
+    fn at_rest(overrides: &[&str]) -> crate::model::Limits {
         let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
         let params = config::load(None, "vehicle_plant", &overrides).expect("valid overrides");
-        outputs_at_rest(&params, &State::new(&params)).limits
+        Outputs::at_rest(&params, &State::new(&params)).limits
     }
 
     /// Regression: the state a plant publishes before its first step said `battery_full` false

@@ -2,7 +2,7 @@
 //! entry points (`ffi`) only translate pointers into calls of these methods.
 
 use ev_model::config;
-use ev_model::model::{Limits, Outputs, Params, Pedals};
+use ev_model::model::{Outputs, Params, Pedals};
 use ev_model::sim::{step_ns, MAX_DT_S};
 use ev_model::stepper::{Command, Stepper};
 use serde_yaml::Value;
@@ -65,16 +65,7 @@ impl Core {
 
     /// Outputs of a plant at rest before its first step: SOC, rest voltage, SOC limits.
     fn rest_outputs(&mut self) {
-        let b = &self.params.battery;
-        let state = &self.stepper.state;
-        let mut out = Outputs {
-            soc: state.battery.soc,
-            limits: Limits::at_soc(state.battery.soc, b),
-            ..Outputs::default()
-        };
-        out.battery.pack_voltage_v =
-            state.cell_rest_voltage_v(&self.params) * f64::from(b.cells_series);
-        self.last = out;
+        self.last = Outputs::at_rest(&self.params, &self.stepper.state);
     }
 
     fn step_once(&mut self) {

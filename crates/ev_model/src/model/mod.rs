@@ -221,6 +221,24 @@ pub struct Outputs {
     pub limits: Limits,
 }
 
+impl Outputs {
+    /// Before the first step there are no outputs: the state at rest, the pack at its
+    /// open-circuit voltage (no current flows), the SOC limits a full or empty pack already has.
+    pub fn at_rest(params: &Params, state: &State) -> Self {
+        let cell_v = state.cell_rest_voltage_v(params);
+        let mut out = Self {
+            speed_mps: state.speed_mps,
+            distance_m: state.distance_m,
+            soc: state.battery.soc,
+            limits: Limits::at_soc(state.battery.soc, &params.battery),
+            ..Self::default()
+        };
+        out.battery.cell_voltage_v = cell_v;
+        out.battery.pack_voltage_v = cell_v * f64::from(params.battery.cells_series);
+        out
+    }
+}
+
 /// A pedal value the model can use: NaN/inf become 0, the rest is clamped into [0, 1].
 #[inline(always)]
 fn sanitize_pedal(value: f64) -> (f64, bool) {
