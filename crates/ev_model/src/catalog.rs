@@ -292,8 +292,9 @@ pub const PARAMETERS: &[ParameterInfo] = &[
     ),
     choice(
         "motor.efficiency_map.kind",
-        &["none", "efficiency", "loss"],
-        "Motor + inverter map: none (constant efficiencies), efficiency or loss cells",
+        &["none", "efficiency", "loss", "power"],
+        "Motor + inverter map: none (constant efficiencies), efficiency or loss cells over speed \
+         x torque, or efficiency over shaft power",
     ),
     number(
         "motor.efficiency_map.speed_rpm",
@@ -311,13 +312,14 @@ pub const PARAMETERS: &[ParameterInfo] = &[
         "motor.efficiency_map.eta",
         Bounds::EFFICIENCY,
         None,
-        "Efficiency map (kind efficiency): drive efficiency, row-major, one row per speed",
+        "Efficiency map: drive efficiency (kind efficiency: row-major, one row per speed; kind \
+         power: one per power point)",
     ),
     number(
         "motor.efficiency_map.eta_generating",
         Bounds::EFFICIENCY,
         None,
-        "Efficiency map (kind efficiency): generating efficiency; empty: eta serves both",
+        "Efficiency map (kind efficiency or power): generating efficiency; empty: eta serves both",
     ),
     number(
         "motor.efficiency_map.loss_w",
@@ -330,6 +332,18 @@ pub const PARAMETERS: &[ParameterInfo] = &[
         Bounds::non_negative_to(1e9),
         Some("W"),
         "Efficiency map (kind loss): generating loss; empty: loss_w serves both",
+    ),
+    number(
+        "motor.efficiency_map.power_w",
+        Bounds::FINITE,
+        Some("W"),
+        "Efficiency map (kind power): shaft power axis, from 0 to the envelope's peak power",
+    ),
+    choice(
+        "motor.efficiency_map.interpolation",
+        &["linear", "step"],
+        "Efficiency map (kind power): linear between points, or step (each point's value up to \
+         the next)",
     ),
     number(
         "brakes.max_regen_power_w",
@@ -696,7 +710,12 @@ mod tests {
         if ABSENT_BY_DEFAULT.contains(&key) {
             set(key, "25.0");
         }
-        if key.starts_with("motor.efficiency_map.") {
+        if key == "motor.efficiency_map.power_w" {
+            // The safari envelope's peak is 30 kW.
+            set("motor.efficiency_map.kind", "power");
+            set("motor.efficiency_map.power_w", "[0.0, 10000.0, 40000.0]");
+            set("motor.efficiency_map.eta", "[0.9, 0.9, 0.9]");
+        } else if key.starts_with("motor.efficiency_map.") {
             set("motor.efficiency_map.speed_rpm", "[0.0, 6000.0]");
             set("motor.efficiency_map.torque_nm", "[0.0, 180.0]");
             if key.contains("loss") {
@@ -754,7 +773,8 @@ mod tests {
             Value::Sequence(mut items) => {
                 let cells = key.starts_with("motor.efficiency_map.")
                     && !key.ends_with("_nm")
-                    && !key.ends_with("_rpm");
+                    && !key.ends_with("_rpm")
+                    && !key.ends_with(".power_w");
                 let i = if high_end && !cells {
                     items.len() - 1
                 } else {

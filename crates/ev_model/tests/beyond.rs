@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ev_model::config;
 use ev_model::cycle::Cycle;
-use ev_model::model::{vehicle::GRAVITY_MPS2, MapKind, Outputs, Params};
+use ev_model::model::{vehicle::GRAVITY_MPS2, MapInterpolation, MapKind, Outputs, Params};
 use ev_model::route::Route;
 use ev_model::sim::{self, RunOptions, Summary};
 
@@ -50,7 +50,7 @@ fn map_params(base: &Params, kind: MapKind, cell: impl Fn(f64, f64) -> f64) -> P
     match kind {
         MapKind::Efficiency => map.eta = cells,
         MapKind::Loss => map.loss_w = cells,
-        MapKind::None => {}
+        MapKind::None | MapKind::Power => unreachable!("a speed x torque map"),
     }
     p.validate().expect("a valid map");
     p
@@ -106,6 +106,126 @@ fn loss_map_losses_reappear_in_the_ledger() {
     assert!(outputs.iter().any(|o| o.motor_torque_nm < 0.0));
     let (_, constant) = run_all(&with(&[]), &Cycle::built_in("wltc_class1").unwrap(), dt);
     assert!(rel(ledger_wh, constant.ledger_wh.motor_inverter_loss) > 0.05);
+}
+
+/// A `kind: power` map over the safari envelope (peak 30 kW).
+fn power_map_params(
+    base: &Params,
+    power_w: &[f64],
+    eta: &[f64],
+    eta_generating: &[f64],
+    interpolation: MapInterpolation,
+) -> Params {
+    let mut p = base.clone();
+    let map = &mut p.motor.efficiency_map;
+    map.kind = MapKind::Power;
+    map.power_w = power_w.to_vec();
+    map.eta = eta.to_vec();
+    map.eta_generating = eta_generating.to_vec();
+    map.interpolation = interpolation;
+    p.validate().expect("a valid power map");
+    p
+}
+
+#[test]
+fn constant_power_map_equals_the_constant_model_exactly() {
+    let base = with(&[]);
+    let eta = base.motor.efficiency * base.motor.inverter_efficiency;
+    for interpolation in [MapInterpolation::Linear, MapInterpolation::Step] {
+        let mapped = power_map_params(
+            &base,
+            &[0.0, 5000.0, 40000.0],
+            &[eta; 3],
+            &[],
+            interpolation,
+        );
+        let cycle = Cycle::built_in("us06").unwrap();
+        let (out_const, sum_const) = run_all(&base, &cycle, 0.01);
+        let (out_map, sum_map) = run_all(&mapped, &cycle, 0.01);
+        assert_eq!(sum_const, sum_map, "{interpolation:?}");
+        assert!(
+            out_const == out_map,
+            "{interpolation:?}: per-step outputs differ"
+        );
+    }
+}
+
+#[test]
+fn power_map_losses_are_each_steps_power_at_its_step_efficiency() {
+    // A step map: 0.80 below 2 kW, 0.90 to 10 kW, 0.95 above; generating 0.85 throughout.
+    let axis = [0.0, 2000.0, 10000.0, 40000.0];
+    let eta = [0.80, 0.90, 0.95, 0.95];
+    let mapped = power_map_params(&with(&[]), &axis, &eta, &[0.85; 4], MapInterpolation::Step);
+    let eta_at = |p: f64| match p {
+        p if p < 2000.0 => 0.80,
+        p if p < 10000.0 => 0.90,
+        _ => 0.95,
+    };
+    let dt = 0.01;
+    let (outputs, summary) = run_all(&mapped, &Cycle::built_in("wltc_class1").unwrap(), dt);
+    let expected_wh: f64 = outputs
+        .iter()
+        .map(|o| match o.motor_shaft_power_w {
+            p if p > 0.0 => p * (1.0 / eta_at(p) - 1.0),
+            p => -p * (1.0 - 0.85),
+        })
+        .sum::<f64>()
+        * dt
+        / 3600.0;
+    let ledger_wh = summary.ledger_wh.motor_inverter_loss;
+    assert!(
+        rel(ledger_wh, expected_wh) < 1e-9,
+        "ledger {ledger_wh} Wh vs map {expected_wh} Wh"
+    );
+    assert!(summary.ledger_closure_error < 1e-10);
+    // Not vacuous: every step of the map is driven, and regen too.
+    for band in [0.0..2000.0, 2000.0..10000.0, 10000.0..40000.0] {
+        assert!(outputs
+            .iter()
+            .any(|o| band.contains(&o.motor_shaft_power_w)));
+    }
+    assert!(outputs.iter().any(|o| o.motor_shaft_power_w < 0.0));
+}
+
+#[test]
+fn power_map_keys_are_refused_naming_the_key_and_the_rule() {
+    let base = with(&[]);
+    let set = |f: &dyn Fn(&mut Params)| {
+        let mut p = power_map_params(
+            &base,
+            &[0.0, 40000.0],
+            &[0.9, 0.9],
+            &[],
+            MapInterpolation::Linear,
+        );
+        f(&mut p);
+        p.validate().unwrap_err().to_string()
+    };
+    let short = set(&|p| p.motor.efficiency_map.power_w = vec![0.0, 20000.0]);
+    assert!(
+        short.starts_with("motor.efficiency_map.power_w[1]:"),
+        "{short}"
+    );
+    assert!(short.contains("peak power"), "{short}");
+    let count = set(&|p| p.motor.efficiency_map.eta_generating = vec![0.9; 3]);
+    assert!(
+        count.starts_with("motor.efficiency_map.eta_generating: has 3 values but motor.efficiency_map.power_w has 2"),
+        "{count}"
+    );
+    let cell = set(&|p| p.motor.efficiency_map.eta[1] = 1.2);
+    assert!(cell.starts_with("motor.efficiency_map.eta[1]:"), "{cell}");
+    let grid = set(&|p| p.motor.efficiency_map.speed_rpm = vec![0.0, 6000.0]);
+    assert_eq!(
+        grid,
+        "motor.efficiency_map.speed_rpm: is not used by a kind power map: leave it out"
+    );
+    let eta = base.motor.efficiency * base.motor.inverter_efficiency;
+    let mut step_grid = map_params(&base, MapKind::Efficiency, |_, _| eta);
+    step_grid.motor.efficiency_map.interpolation = MapInterpolation::Step;
+    assert_eq!(
+        step_grid.validate().unwrap_err().to_string(),
+        "motor.efficiency_map.interpolation: is not used by a kind efficiency map: leave it out"
+    );
 }
 
 #[test]

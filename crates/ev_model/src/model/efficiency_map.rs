@@ -1,6 +1,7 @@
 //! Motor + inverter as a 2-D table over (shaft speed, shaft torque): an efficiency map or a loss
-//! map in watts, bilinearly interpolated (docs/model.md, "Motor"). The paper assumes constants for want of a map;
-//! constants stay the default (`kind: none`).
+//! map in watts, bilinearly interpolated; or as a 1-D efficiency over shaft power, the form
+//! FASTSim's vehicle files give (docs/model.md, "Motor"). The paper assumes constants for want of
+//! a map; constants stay the default (`kind: none`).
 //!
 //! The table describes the whole drive between the battery terminals and the shaft, so with a map
 //! `motor.efficiency` and `motor.inverter_efficiency` are not used. Tables are flat, row-major
@@ -21,6 +22,19 @@ pub enum MapKind {
     Efficiency,
     /// Cells are the drive's loss [W] (≥ 0).
     Loss,
+    /// `eta` over the shaft power's magnitude (`power_w`), one value per point.
+    Power,
+}
+
+/// How a `kind: power` map is read between its points.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapInterpolation {
+    /// Straight lines between the points.
+    #[default]
+    Linear,
+    /// The value of the highest point at or below the power (FASTSim's `LeftNearest`).
+    Step,
 }
 
 /// `motor.efficiency_map.*` parameters.
@@ -38,6 +52,11 @@ pub struct EfficiencyMap {
     /// `kind: loss`: drive loss while motoring (and generating, if `loss_generating_w` is empty).
     pub loss_w: Vec<f64>,
     pub loss_generating_w: Vec<f64>,
+    /// `kind: power`: shaft power axis [W], strictly increasing from 0; above its last point
+    /// the last value holds.
+    pub power_w: Vec<f64>,
+    /// `kind: power`: how `eta` is read between the points of `power_w`.
+    pub interpolation: MapInterpolation,
 }
 
 /// Index `i` of the axis segment `[axis[i], axis[i+1]]` holding `x`, and the weight of
@@ -47,6 +66,18 @@ fn segment(axis: &[f64], x: f64) -> (usize, f64) {
     let i = axis.partition_point(|&a| a <= x).clamp(1, axis.len() - 1) - 1;
     let w = ((x - axis[i]) / (axis[i + 1] - axis[i])).clamp(0.0, 1.0);
     (i, w)
+}
+
+impl MapKind {
+    /// The kind as a parameter file spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Efficiency => "efficiency",
+            Self::Loss => "loss",
+            Self::Power => "power",
+        }
+    }
 }
 
 impl EfficiencyMap {
@@ -65,6 +96,17 @@ impl EfficiencyMap {
         let low = cell(i, j) + ws * (cell(i + 1, j) - cell(i, j));
         let high = cell(i, j + 1) + ws * (cell(i + 1, j + 1) - cell(i, j + 1));
         low + wt * (high - low)
+    }
+
+    /// A `kind: power` table at a shaft power's magnitude.
+    #[inline]
+    pub fn interpolate_power(&self, table: &[f64], power_w: f64) -> f64 {
+        let (i, w) = segment(&self.power_w, power_w);
+        match self.interpolation {
+            MapInterpolation::Linear => table[i] + w * (table[i + 1] - table[i]),
+            MapInterpolation::Step if w >= 1.0 => table[i + 1],
+            MapInterpolation::Step => table[i],
+        }
     }
 
     /// The generating table: its own, or the motoring one when it has none.
@@ -105,6 +147,13 @@ impl EfficiencyMap {
             MapKind::Efficiency => {
                 let table = Self::generating(&self.eta_generating, &self.eta);
                 shaft_power_w * self.interpolate(table, speed_rpm, torque_nm)
+            }
+            MapKind::Power if motoring => {
+                shaft_power_w * (1.0 / self.interpolate_power(&self.eta, shaft_power_w))
+            }
+            MapKind::Power => {
+                let table = Self::generating(&self.eta_generating, &self.eta);
+                shaft_power_w * self.interpolate_power(table, -shaft_power_w)
             }
             MapKind::Loss if shaft_power_w == 0.0 => 0.0,
             MapKind::Loss if motoring => {

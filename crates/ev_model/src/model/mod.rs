@@ -32,7 +32,7 @@ pub use brakes::{BrakeParams, BrakeSplit};
 pub use cells::{CellModel, EcmCells, GenericCells};
 pub use driver::{DriverParams, DriverState, PedalScales, Pedals};
 pub use ecm::{BatteryModel, EcmParams, EcmState};
-pub use efficiency_map::{EfficiencyMap, MapKind};
+pub use efficiency_map::{EfficiencyMap, MapInterpolation, MapKind};
 pub use lateral::{DeadTime, Kinematics, SteeringParams};
 pub use ledger::EnergyLedger;
 pub use motor::{EnvelopeRegion, MotorParams, TractionTorque};

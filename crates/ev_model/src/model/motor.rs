@@ -56,6 +56,15 @@ impl MotorParams {
         *self.torque_curve_rpm.last().unwrap_or(&0.0)
     }
 
+    /// The most shaft power the envelope's points give [W] (FASTSim's `pwr_out_max_watts`).
+    pub fn envelope_peak_power_w(&self) -> f64 {
+        self.torque_curve_rpm
+            .iter()
+            .zip(&self.torque_curve_nm)
+            .map(|(rpm, nm)| rpm * std::f64::consts::PI / 30.0 * nm)
+            .fold(0.0, f64::max)
+    }
+
     /// `T_env(rpm)`: linear interpolation in the table, 0 above its last speed, the first value
     /// below its first speed.
     #[inline]

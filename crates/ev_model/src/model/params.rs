@@ -159,6 +159,9 @@ pub enum ParamProblem {
     },
     #[error("temperature effects are defined for the generic cell only (battery.model: generic)")]
     EffectsNeedGenericCell,
+    /// A key of the speed × torque maps given to a `kind: power` map, or the reverse.
+    #[error("is not used by a kind {kind} map: leave it out")]
+    NotUsedByMapKind { kind: &'static str },
 }
 
 fn refuse(key: &str, problem: ParamProblem) -> ParamError {
@@ -401,15 +404,37 @@ impl Params {
         Ok(())
     }
 
-    /// The map's tables, when it is on: sizes, and every cell named by `[speed][torque]`.
+    /// The map's tables, when it is on: sizes, and every cell named by `[speed][torque]` (or by
+    /// its point, for `kind: power`). No key of the other map form may be given.
     fn validate_efficiency_map(&self) -> Result<(), ParamError> {
-        use super::efficiency_map::MapKind;
+        use super::efficiency_map::{MapInterpolation, MapKind};
         let m = &self.motor;
         let map = &m.efficiency_map;
+        let given = |key: &'static str, given: bool| match given {
+            true => Err(refuse(
+                &format!("motor.efficiency_map.{key}"),
+                ParamProblem::NotUsedByMapKind {
+                    kind: map.kind.name(),
+                },
+            )),
+            false => Ok(()),
+        };
+        if map.kind == MapKind::Power {
+            given("speed_rpm", !map.speed_rpm.is_empty())?;
+            given("torque_nm", !map.torque_nm.is_empty())?;
+            return self.validate_power_map();
+        }
+        if map.kind != MapKind::None {
+            given("power_w", !map.power_w.is_empty())?;
+            given(
+                "interpolation",
+                map.interpolation != MapInterpolation::Linear,
+            )?;
+        }
         // (key, cells, required) for the motoring and the generating table.
         type Tables<'a> = [(&'static str, &'a Vec<f64>, bool); 2];
         let tables: Tables = match map.kind {
-            MapKind::None => return Ok(()),
+            MapKind::None | MapKind::Power => return Ok(()),
             MapKind::Efficiency => [
                 ("eta", &map.eta, true),
                 ("eta_generating", &map.eta_generating, false),
@@ -460,6 +485,41 @@ impl Params {
                     },
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// A `kind: power` map: its power axis covers the envelope's peak power, and `eta` (and
+    /// `eta_generating`, if given) has one efficiency per point.
+    fn validate_power_map(&self) -> Result<(), ParamError> {
+        let m = &self.motor;
+        let map = &m.efficiency_map;
+        let axis_key = "motor.efficiency_map.power_w";
+        Self::validate_map_axis(
+            axis_key,
+            &map.power_w,
+            m.envelope_peak_power_w(),
+            "the envelope's peak power (motor.torque_curve_*)",
+        )?;
+        for (name, table, required) in [
+            ("eta", &map.eta, true),
+            ("eta_generating", &map.eta_generating, false),
+        ] {
+            let key = format!("motor.efficiency_map.{name}");
+            if table.is_empty() && !required {
+                continue; // the motoring table serves both directions
+            }
+            if table.len() != map.power_w.len() {
+                return Err(refuse(
+                    &key,
+                    ParamProblem::LengthMismatch {
+                        got: table.len(),
+                        other: axis_key,
+                        expected: map.power_w.len(),
+                    },
+                ));
+            }
+            entries_in_bounds(&key, table)?;
         }
         Ok(())
     }
