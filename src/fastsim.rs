@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use serde_yaml::{Mapping, Value};
 
 use crate::config::{self, ConfigError};
-use crate::model::{MotorParams, Params};
+use crate::model::{MapInterpolation, MapKind, MotorParams, Params};
 
 /// What the importer refuses: the file, the FASTSim field at fault and why.
 #[derive(Debug, thiserror::Error)]
@@ -141,8 +141,6 @@ pub const BASE_SPEED_FRACTION: f64 = 1.0 / 3.0;
 /// Cell of the imported packs: the paper's Table 2 cell, its nominal voltage that of the
 /// safari pack (108 V / 30 in series).
 const CELL_NOMINAL_V: f64 = 3.6;
-/// Grid of the converted efficiency map: points on each axis (docs/model.md, "Imported vehicles").
-const MAP_POINTS: usize = 25;
 /// rpm step of the constant-power torque table.
 const TABLE_STEP_RPM: f64 = 250.0;
 
@@ -176,6 +174,16 @@ enum Strategy {
     LeftNearest,
     RightNearest,
     Nearest,
+}
+
+/// How a FASTSim version reads its motor map for a generating (negative) power.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RegenLookup {
+    /// At the power's magnitude (FASTSim 2: `mc_full_eff_array` at |P|).
+    Magnitude,
+    /// At the signed power fraction, a negative one raised to 0 when the map starts at 0 or
+    /// above (FASTSim 3.1's `ElectricMachine::solve`): η(0) for every regenerated power.
+    Signed,
 }
 
 /// A motor efficiency over output power fraction, FASTSim's form.
@@ -235,6 +243,8 @@ struct Source {
     transmission_eta: (f64, String),
     motor_power_w: (f64, String),
     motor_map: (PowerMap, String),
+    /// How the source's tool reads the map for a generating power.
+    regen: RegenLookup,
     energy_j: (f64, String),
     soc_min: (f64, String),
     soc_max: (f64, String),
@@ -547,6 +557,7 @@ fn fastsim3_source(root: &Value, file: &str) -> Result<Source, ImportError> {
     let source = Source {
         file: file.to_string(),
         format: "FASTSim 3 vehicle file",
+        regen: RegenLookup::Signed,
         name,
         model_year,
         mass_kg,
@@ -854,6 +865,7 @@ fn fastsim2_source(text: &str, file: &str, wanted: &str) -> Result<Source, Impor
     let source = Source {
         file: file.to_string(),
         format: "FASTSim 2 vehicle database row",
+        regen: RegenLookup::Magnitude,
         name,
         model_year,
         mass_kg,
@@ -964,10 +976,31 @@ fn convert(s: &Source, options: &Options) -> Result<Imported, ImportError> {
     let paper_cell_ah = 2.5;
     let parallel = (energy_wh / (nominal_v * paper_cell_ah)).round().max(1.0) as u32;
     let cell_ah = energy_wh / (nominal_v * f64::from(parallel));
-    let (eta_speeds, eta_torques, eta) = map_grid(&s.motor_map.0, *power_w, max_rpm, torque_nm);
     let map_eta_full = s.motor_map.0.at(1.0);
     let safari =
         config::load(None, "vehicle_plant", &[]).expect("the embedded safari vehicle loads");
+    let envelope = MotorParams {
+        torque_curve_rpm: curve_rpm.clone(),
+        torque_curve_nm: curve_nm.clone(),
+        ..safari.motor.clone()
+    };
+    let map = power_map(
+        &s.motor_map.0,
+        s.regen,
+        *power_w,
+        envelope.envelope_peak_power_w(),
+    );
+    let generating_from = match s.regen {
+        _ if map.eta_generating.is_empty() => "the same map both ways, as FASTSim's".to_string(),
+        RegenLookup::Signed if s.motor_map.0.fraction[0] < 0.0 => {
+            format!("{}'s negative power fractions", s.motor_map.1)
+        }
+        _ => format!(
+            "{} at power fraction 0: FASTSim 3.1 reads a regenerated power's negative fraction \
+             as 0 on a map from 0",
+            s.motor_map.1
+        ),
+    };
     let e = |key, value, from: &str| Entry {
         key,
         value,
@@ -1034,30 +1067,29 @@ fn convert(s: &Source, options: &Options) -> Result<Imported, ImportError> {
         e("motor.torque_curve_nm", numbers(&curve_nm), "derived: as motor.torque_curve_rpm"),
         e(
             "motor.efficiency_map.kind",
-            Value::String("efficiency".into()),
-            "FASTSim's motor efficiency, over (speed, torque)",
+            Value::String("power".into()),
+            "FASTSim's motor efficiency, over shaft power",
         ),
         e(
-            "motor.efficiency_map.speed_rpm",
-            numbers(&eta_speeds),
-            "grid: 0 to the top motor speed",
-        ),
-        e(
-            "motor.efficiency_map.torque_nm",
-            numbers(&eta_torques),
-            "grid: 0 to max_torque_nm",
-        ),
-        e(
-            "motor.efficiency_map.eta",
-            numbers(&eta),
+            "motor.efficiency_map.power_w",
+            numbers(&map.power_w),
             &format!(
-                "derived: {} at the power fraction ω·T/P_max (capped at 1), row-major by speed",
+                "derived: {}'s power fractions × {power_from}, from 0 (docs/model.md, \
+                 \"Imported vehicles\")",
                 s.motor_map.1
             ),
         ),
-        e("motor.efficiency_map.eta_generating", numbers(&[]), "the same map both ways, as FASTSim's"),
-        e("motor.efficiency_map.loss_w", numbers(&[]), "kind: efficiency"),
-        e("motor.efficiency_map.loss_generating_w", numbers(&[]), "kind: efficiency"),
+        e("motor.efficiency_map.eta", numbers(&map.eta), &s.motor_map.1),
+        e(
+            "motor.efficiency_map.interpolation",
+            Value::String(map.interpolation.into()),
+            &format!("{}'s strategy {:?}", s.motor_map.1, s.motor_map.0.strategy),
+        ),
+        e(
+            "motor.efficiency_map.eta_generating",
+            numbers(&map.eta_generating),
+            &generating_from,
+        ),
         e(
             "brakes.max_regen_power_w",
             num(*power_w),
@@ -1141,31 +1173,65 @@ fn convert(s: &Source, options: &Options) -> Result<Imported, ImportError> {
     })
 }
 
-/// The efficiency map on a speed × torque grid: each cell FASTSim's η at its power fraction.
-fn map_grid(
-    map: &PowerMap,
-    power_w: f64,
-    max_rpm: f64,
-    max_nm: f64,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let axis = |top: f64| -> Vec<f64> {
-        // The last point is `top` itself: the map must cover the envelope to the bit.
-        (0..MAP_POINTS)
-            .map(|i| match i {
-                i if i + 1 == MAP_POINTS => top,
-                i => top * i as f64 / (MAP_POINTS - 1) as f64,
-            })
-            .collect()
+/// FASTSim's map as a `kind: power` map (docs/model.md, "Imported vehicles").
+struct ConvertedMap {
+    power_w: Vec<f64>,
+    eta: Vec<f64>,
+    /// Empty when generating reads the motoring table.
+    eta_generating: Vec<f64>,
+    interpolation: &'static str,
+}
+
+/// The axis is FASTSim's points (and, for `Nearest`, the halfway points where its value
+/// changes), folded to magnitudes, from 0, scaled by `P_max`; the last raised to the envelope's
+/// peak, which rounding may put a few ulps above `P_max`. A step map holds each interval's
+/// value from its point: FASTSim's value inside the interval, so the two differ only exactly at
+/// a point of a right-nearest map.
+fn power_map(map: &PowerMap, regen: RegenLookup, power_w: f64, peak_w: f64) -> ConvertedMap {
+    let f = &map.fraction;
+    let halfway: Vec<f64> = match map.strategy {
+        Strategy::Nearest => f.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
+        _ => Vec::new(),
     };
-    let (speeds, torques) = (axis(max_rpm), axis(max_nm));
-    let mut eta = Vec::with_capacity(speeds.len() * torques.len());
-    for &rpm in &speeds {
-        for &nm in &torques {
-            let fraction = (rpm * std::f64::consts::PI / 30.0 * nm / power_w).min(1.0);
-            eta.push(map.at(fraction));
-        }
+    let mirrored = regen == RegenLookup::Signed && f[0] < 0.0;
+    let mut x: Vec<f64> = std::iter::once(0.0)
+        .chain(
+            f.iter()
+                .chain(&halfway)
+                .copied()
+                .filter(|&x| x >= 0.0 || mirrored),
+        )
+        .map(f64::abs)
+        .collect();
+    x.sort_by(f64::total_cmp);
+    x.dedup();
+    let step = map.strategy != Strategy::Linear;
+    // Where an interval's value is read: its point, or inside it for a step map.
+    let read_at: Vec<f64> = (0..x.len())
+        .map(|j| match x.get(j + 1) {
+            Some(next) if step => 0.5 * (x[j] + next),
+            _ => x[j],
+        })
+        .collect();
+    let eta: Vec<f64> = read_at.iter().map(|&x| map.at(x)).collect();
+    let eta_generating: Vec<f64> = match regen {
+        RegenLookup::Magnitude => Vec::new(),
+        RegenLookup::Signed if mirrored => read_at.iter().map(|&x| map.at(-x)).collect(),
+        RegenLookup::Signed => vec![map.at(0.0); x.len()],
+    };
+    let mut axis: Vec<f64> = x.iter().map(|&x| x * power_w).collect();
+    let last = axis.len() - 1;
+    axis[last] = axis[last].max(peak_w);
+    ConvertedMap {
+        power_w: axis,
+        eta_generating: if eta_generating == eta {
+            Vec::new()
+        } else {
+            eta_generating
+        },
+        eta,
+        interpolation: if step { "step" } else { "linear" },
     }
-    (speeds, torques, eta)
 }
 
 /// A YAML value on one line (flow style).
@@ -1231,21 +1297,7 @@ fn render(s: &Source, options: &Options, entries: &[Entry]) -> String {
         }
         let indent = "  ".repeat(2 + open.len());
         let _ = writeln!(out, "{indent}# {}", entry.from);
-        match (&entry.value, entry.key) {
-            // The map's cells one speed to a line, as params/pm_motor_30kw_loss_map.yaml has them.
-            (Value::Sequence(cells), "motor.efficiency_map.eta") if !cells.is_empty() => {
-                let _ = writeln!(out, "{indent}{}: [", leaf[0]);
-                let rows: Vec<String> = cells
-                    .chunks(MAP_POINTS)
-                    .map(|row| row.iter().map(inline).collect::<Vec<_>>().join(", "))
-                    .collect();
-                let _ = writeln!(out, "{indent}  {}", rows.join(&format!(",\n{indent}  ")));
-                let _ = writeln!(out, "{indent}]");
-            }
-            (value, _) => {
-                let _ = writeln!(out, "{indent}{}: {}", leaf[0], inline(value));
-            }
-        }
+        let _ = writeln!(out, "{indent}{}: {}", leaf[0], inline(&entry.value));
     }
     if s.unrepresented.is_empty() {
         let _ = writeln!(
@@ -1268,19 +1320,10 @@ fn render(s: &Source, options: &Options, entries: &[Entry]) -> String {
 // ---------------------------------------------------------------------------------------------
 // Export: a parameter set in FASTSim 3's vehicle format
 
-/// The most shaft power the torque envelope gives [W]: FASTSim's `pwr_out_max_watts`.
-pub fn peak_power_w(motor: &MotorParams) -> f64 {
-    motor
-        .torque_curve_rpm
-        .iter()
-        .zip(&motor.torque_curve_nm)
-        .map(|(rpm, nm)| rpm * std::f64::consts::PI / 30.0 * nm)
-        .fold(0.0, f64::max)
-}
-
 /// `params` as a FASTSim 3 BEV file (the bundled BEVs' shape), with what FASTSim can hold: the
-/// body, the wheels (δ as wheel inertia), η_T, the motor's peak power and its constant drive
-/// efficiency η_M·η_I (a map is not exported), the pack's energy and SOC window,
+/// body, the wheels (δ as wheel inertia), η_T, the motor's peak power and its drive efficiency
+/// (a `kind: power` map as FASTSim's map over power fraction, else the constant η_M·η_I; a
+/// speed × torque map is not exported), the pack's energy and SOC window,
 /// aux. Not held: the torque envelope, the gear ratio, the regen cap, the speed term of C_rr,
 /// the air density, the cell model and the driver.
 pub fn export_fastsim3(params: &Params, name: &str) -> String {
@@ -1290,16 +1333,16 @@ pub fn export_fastsim3(params: &Params, name: &str) -> String {
     let wheels = 4.0;
     let wheel_inertia =
         (v.rotary_inertia_factor - 1.0) * v.mass_kg * v.wheel_radius_m.powi(2) / wheels;
-    let peak_w = peak_power_w(m);
+    let peak_w = m.envelope_peak_power_w();
     let eta = m.efficiency * m.inverter_efficiency;
     let energy_j = b.nominal_voltage_v * b.nominal_capacity_ah * 3600.0;
-    let constant_map = |eta: f64| {
+    let fastsim_map = |grid: &[f64], values: &[f64], strategy: &str| {
         let mut data = Mapping::new();
-        data.insert("grid".into(), Value::Sequence(vec![numbers(&[0.0, 1.0])]));
-        data.insert("values".into(), numbers(&[eta, eta]));
+        data.insert("grid".into(), Value::Sequence(vec![numbers(grid)]));
+        data.insert("values".into(), numbers(values));
         let mut map = Mapping::new();
         map.insert("data".into(), Value::Mapping(data));
-        map.insert("strategy".into(), "Linear".into());
+        map.insert("strategy".into(), strategy.into());
         map.insert("extrapolate".into(), "Error".into());
         Value::Mapping(map)
     };
@@ -1343,6 +1386,31 @@ pub fn export_fastsim3(params: &Params, name: &str) -> String {
         .and_then(|p| p.get_mut("em"))
         .and_then(Value::as_mapping_mut)
         .expect("em was just written");
-    em.insert("eff_interp_achieved".into(), constant_map(eta));
+    let map = &m.efficiency_map;
+    let achieved = if map.kind == MapKind::Power {
+        // Over [-1, 1]: FASTSim 3.1 reads a regenerated power on the negative side (at 0 on a
+        // map from 0), so the generating table goes there, mirrored.
+        let generating = match map.eta_generating.is_empty() {
+            true => &map.eta,
+            false => &map.eta_generating,
+        };
+        let fraction = |p: f64| (p / peak_w).min(1.0);
+        let grid: Vec<f64> = (map.power_w.iter().skip(1).rev().map(|&p| -fraction(p)))
+            .chain(map.power_w.iter().map(|&p| fraction(p)))
+            .collect();
+        // A left-nearest step at -f(k+1) holds over |f| in (f(k), f(k+1)]: the value of k.
+        let (strategy, shift) = match map.interpolation {
+            MapInterpolation::Linear => ("Linear", 0),
+            MapInterpolation::Step => ("LeftNearest", 1),
+        };
+        let n = generating.len();
+        let values: Vec<f64> = ((1..n).rev().map(|k| generating[k - shift]))
+            .chain(map.eta.iter().copied())
+            .collect();
+        fastsim_map(&grid, &values, strategy)
+    } else {
+        fastsim_map(&[0.0, 1.0], &[eta, eta], "Linear")
+    };
+    em.insert("eff_interp_achieved".into(), achieved);
     serde_yaml::to_string(&doc).expect("a YAML tree serializes")
 }

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use ev_plant::config;
 use ev_plant::fastsim::{self, ImportError, Options};
 use ev_plant::library;
-use ev_plant::model::Params;
+use ev_plant::model::{MapInterpolation, MapKind, Params};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -96,7 +96,7 @@ fn assert_says(p: &Params, s: &Said) {
         "vehicle.rotary_inertia_factor",
     );
     close(p.auxiliary.power_w, s.aux_w, "auxiliary.power_w");
-    let peak_w = fastsim::peak_power_w(&p.motor);
+    let peak_w = p.motor.envelope_peak_power_w();
     assert!(
         (peak_w - s.motor_w).abs() < 1e-6 * s.motor_w,
         "envelope peak {peak_w} W, the source's motor {} W",
@@ -240,31 +240,121 @@ fn a_database_row_without_a_mass_gets_fastsim_2s_component_sum() {
     close(p.vehicle.mass_kg, 1636.03, "vehicle.mass_kg");
 }
 
+/// The Leaf's motor map (its `eff_interp_achieved`): power fractions and efficiencies.
+const LEAF_FRACTIONS: [f64; 11] = [0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0];
+const LEAF_ETA: [f64; 11] = [
+    0.84,
+    0.86,
+    0.88,
+    0.9,
+    0.91,
+    0.92,
+    0.9400000000000001,
+    0.95,
+    0.95,
+    0.9400000000000001,
+    0.93,
+];
+
 #[test]
-fn the_map_is_fastsims_efficiency_at_each_cells_power_fraction() {
-    // The Leaf's map is LeftNearest over fraction: 0.84 below 0.02, 0.95 from 0.4 to 0.6, 0.93
-    // at full power. A cell at ω·T = 0.5 · 80 kW must hold 0.95; the full-power corner 0.93.
-    let p = import("2016_Nissan_Leaf_30_kWh_thrml.yaml");
+fn the_map_is_fastsims_efficiency_over_shaft_power_and_its_regen_at_zero_power() {
+    // LeftNearest over fraction, 80 kW: a step map over fraction x 80 kW. FASTSim 3.1 reads a
+    // regenerated power's negative fraction as 0 on a map from 0: 0.84 for every regen power.
+    let p = import(LEAF);
     let map = &p.motor.efficiency_map;
-    let n_t = map.torque_nm.len();
-    let mut checked = 0;
-    for (i, rpm) in map.speed_rpm.iter().enumerate() {
-        for (j, nm) in map.torque_nm.iter().enumerate() {
-            let fraction = rpm * std::f64::consts::PI / 30.0 * nm / 80000.0;
-            let eta = map.eta[i * n_t + j];
-            if (0.4..0.6).contains(&fraction) {
-                assert_eq!(eta, 0.95, "at {rpm} rpm, {nm} N·m (fraction {fraction})");
-                checked += 1;
-            }
-            if fraction >= 1.0 {
-                assert_eq!(eta, 0.93);
-            }
-            if fraction < 0.02 {
-                assert_eq!(eta, 0.84);
-            }
+    assert_eq!(map.kind, MapKind::Power);
+    assert_eq!(map.interpolation, MapInterpolation::Step);
+    let want: Vec<f64> = LEAF_FRACTIONS.iter().map(|f| f * 80000.0).collect();
+    let last = want.len() - 1;
+    assert_eq!(map.power_w[..last], want[..last]);
+    // The last point is the envelope's peak, within rounding of 80 kW.
+    assert!((map.power_w[last] - 80000.0).abs() < 1e-6);
+    assert!(map.power_w[last] >= p.motor.envelope_peak_power_w());
+    assert_eq!(map.eta, LEAF_ETA);
+    assert_eq!(map.eta_generating, vec![0.84; LEAF_ETA.len()]);
+    // The model reads it as FASTSim does: 0.86 from 1.6 kW to just below 3.2 kW.
+    let electrical = |shaft_w: f64| map.electrical_power_w(shaft_w, 1000.0, 10.0).unwrap();
+    assert_eq!(electrical(1600.0), 1600.0 / 0.86);
+    assert_eq!(electrical(3199.0), 3199.0 / 0.86);
+    assert_eq!(electrical(3200.0), 3200.0 / 0.88);
+    assert_eq!(electrical(-40000.0), -40000.0 * 0.84);
+}
+
+#[test]
+fn a_database_row_regenerates_on_its_motoring_map_as_fastsim_2_does() {
+    let map = import_row("18").motor.efficiency_map;
+    assert_eq!(map.kind, MapKind::Power);
+    assert!(map.eta_generating.is_empty(), "{:?}", map.eta_generating);
+}
+
+/// The Leaf with its motor map replaced by `grid`, `values` and `strategy`.
+fn leaf_with_map(grid: &str, values: &str, strategy: &str) -> Params {
+    let text = fixture_text(LEAF);
+    let start = text.find("      eff_interp_achieved:").unwrap();
+    let end = text[start..]
+        .find("      eff_interp_at_max_input:")
+        .unwrap()
+        + start;
+    let map = format!(
+        "      eff_interp_achieved:\n        data:\n          grid: [{grid}]\n          values: \
+         {values}\n        strategy: {strategy}\n        extrapolate: Error\n"
+    );
+    let text = format!("{}{map}{}", &text[..start], &text[end..]);
+    fastsim::import_fastsim3_text(&text, "leaf.yaml", &Options::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .params
+}
+
+#[test]
+fn a_nearest_map_steps_halfway_between_its_points() {
+    let map = leaf_with_map("[0.0, 0.5, 1.0]", "[0.8, 0.9, 0.95]", "Nearest")
+        .motor
+        .efficiency_map;
+    assert_eq!(map.interpolation, MapInterpolation::Step);
+    assert_eq!(map.power_w[..4], [0.0, 20000.0, 40000.0, 60000.0]);
+    assert_eq!(map.eta, [0.8, 0.9, 0.9, 0.95, 0.95]);
+}
+
+#[test]
+fn a_map_over_minus_one_to_one_regenerates_on_its_negative_side() {
+    let p = leaf_with_map(
+        "[-1.0, -0.5, 0.0, 0.5, 1.0]",
+        "[0.8, 0.85, 0.9, 0.92, 0.94]",
+        "Linear",
+    );
+    let map = &p.motor.efficiency_map;
+    assert_eq!(map.interpolation, MapInterpolation::Linear);
+    assert_eq!(map.power_w[..2], [0.0, 40000.0]);
+    assert_eq!(map.eta, [0.9, 0.92, 0.94]);
+    assert_eq!(map.eta_generating, [0.9, 0.85, 0.8]);
+}
+
+#[test]
+fn a_library_vehicles_power_map_survives_a_round_trip_through_fastsims_format() {
+    for name in ["leaf_2016_30kwh", "spark_ev_2016"] {
+        let vehicle = library::find(name).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join(format!("{name}.yaml"));
+        std::fs::write(&file, vehicle.text).unwrap();
+        let params = config::load(Some(&file), "vehicle_plant", &[]).unwrap();
+        let path = dir.path().join("back.yaml");
+        std::fs::write(&path, fastsim::export_fastsim3(&params, name)).unwrap();
+        let back = fastsim::import(&path, &Options::default()).unwrap().params;
+        let (a, b) = (&params.motor.efficiency_map, &back.motor.efficiency_map);
+        assert_eq!(b.interpolation, a.interpolation, "{name}");
+        for (x, y) in a.power_w.iter().zip(&b.power_w) {
+            assert!(
+                (x - y).abs() <= 1e-9 * a.power_w[a.power_w.len() - 1],
+                "{name}: {x} {y}"
+            );
         }
+        let generating = |m: &ev_plant::model::EfficiencyMap| match m.eta_generating.is_empty() {
+            true => m.eta.clone(),
+            false => m.eta_generating.clone(),
+        };
+        assert_eq!(b.eta, a.eta, "{name}");
+        assert_eq!(generating(b), generating(a), "{name}");
     }
-    assert!(checked > 10, "only {checked} cells in 0.4..0.6");
 }
 
 #[test]
@@ -329,7 +419,7 @@ fn the_safari_vehicle_survives_a_round_trip_through_fastsims_format() {
         close(y, x, what);
     }
     // The motor's peak power, and the constant η_M·η_I as a map equal everywhere.
-    let peak = |p: &Params| fastsim::peak_power_w(&p.motor);
+    let peak = |p: &Params| p.motor.envelope_peak_power_w();
     assert!((peak(&back) - peak(&safari)).abs() < 1e-6 * peak(&safari));
     let eta = safari.motor.efficiency * safari.motor.inverter_efficiency;
     assert!(back.motor.efficiency_map.eta.iter().all(|&e| e == eta));
