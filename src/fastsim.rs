@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use serde_yaml::{Mapping, Value};
 
 use crate::config::{self, ConfigError};
-use crate::model::{MapInterpolation, MapKind, MotorParams, Params};
+use crate::model::{motor, MapInterpolation, MapKind, MotorParams, Params};
 
 /// What the importer refuses: the file, the FASTSim field at fault and why.
 #[derive(Debug, thiserror::Error)]
@@ -979,16 +979,11 @@ fn convert(s: &Source, options: &Options) -> Result<Imported, ImportError> {
     let map_eta_full = s.motor_map.0.at(1.0);
     let safari =
         config::load(None, "vehicle_plant", &[]).expect("the embedded safari vehicle loads");
-    let envelope = MotorParams {
-        torque_curve_rpm: curve_rpm.clone(),
-        torque_curve_nm: curve_nm.clone(),
-        ..safari.motor.clone()
-    };
     let map = power_map(
         &s.motor_map.0,
         s.regen,
         *power_w,
-        envelope.envelope_peak_power_w(),
+        motor::envelope_peak_power_w(&curve_rpm, &curve_nm),
     );
     let generating_from = match s.regen {
         _ if map.eta_generating.is_empty() => "the same map both ways, as FASTSim's".to_string(),

@@ -623,3 +623,31 @@ fn a_refused_import_leaves_no_output_file() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_larger_motor_keeps_its_power_map_over_the_power_fraction() {
+    // FASTSim's efficiency is over P/P_max: `motor.peak_power_w` and `motor.torque_scale`
+    // scale a kind power map's axis with the envelope's peak.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("leaf.yaml");
+    std::fs::write(&file, library::find("leaf_2016_30kwh").unwrap().text).unwrap();
+    let load = |set: &str| config::load(Some(&file), "vehicle_plant", &[set.to_string()]);
+    let base = load("vehicle.mass_kg=1636.03").unwrap();
+    for (set, ratio) in [
+        ("motor.peak_power_w=120000", 1.5),
+        ("motor.torque_scale=1.2", 1.2),
+    ] {
+        let p = load(set).unwrap_or_else(|e| panic!("{set}: {e}"));
+        let (a, b) = (&base.motor.efficiency_map, &p.motor.efficiency_map);
+        let peak = p.motor.envelope_peak_power_w();
+        assert!(
+            (peak / base.motor.envelope_peak_power_w() - ratio).abs() < 1e-6,
+            "{set}"
+        );
+        assert_eq!(b.eta, a.eta, "{set}");
+        for (x, y) in a.power_w.iter().zip(&b.power_w) {
+            assert!((y - x * ratio).abs() <= 1e-6 * peak, "{set}: {x} -> {y}");
+        }
+        assert!(b.power_w[b.power_w.len() - 1] >= peak, "{set}");
+    }
+}

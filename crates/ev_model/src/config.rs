@@ -468,12 +468,14 @@ pub fn overlay_text(
 pub const DERIVED_KEYS: &[(&str, &str)] = &[
     (
         "motor.torque_scale",
-        "multiplies motor.max_torque_nm and every motor.torque_curve_nm entry (peak power scales with it)",
+        "multiplies motor.max_torque_nm and every motor.torque_curve_nm entry (peak power scales \
+         with it, and with the peak a kind power map's axis)",
     ),
     (
         "motor.peak_power_w",
         "regenerates the torque table: motor.max_torque_nm flat to the base speed of this power, \
-         constant power above, up to the table's last rpm",
+         constant power above, up to the table's last rpm (a kind power map's axis scales with \
+         the peak)",
     ),
     (
         "battery.cells_parallel",
@@ -523,6 +525,49 @@ fn list_at<'t>(tree: &'t Value, key: &'static str) -> Result<&'t [Value], Config
         .ok_or(ConfigProblem::NeedsList { key })
 }
 
+/// A list of numbers in the tree.
+fn numbers_at(tree: &Value, key: &'static str) -> Result<Vec<f64>, ConfigProblem> {
+    list_at(tree, key)?
+        .iter()
+        .map(|v| v.as_f64().ok_or(ConfigProblem::NonNumberInList { key }))
+        .collect()
+}
+
+/// The envelope's peak shaft power in the tree [W].
+fn envelope_peak_w(tree: &Value) -> Result<f64, ConfigProblem> {
+    Ok(crate::model::motor::envelope_peak_power_w(
+        &numbers_at(tree, "motor.torque_curve_rpm")?,
+        &numbers_at(tree, "motor.torque_curve_nm")?,
+    ))
+}
+
+/// After a derived key changed the envelope's peak power, a `kind: power` map's axis scales
+/// with it: its efficiency is over the power fraction, as FASTSim's, so a larger motor keeps its
+/// map (docs/model.md, "Motor").
+fn rescale_power_map(tree: &mut Value, old_peak_w: f64) -> Result<(), ConfigProblem> {
+    const AXIS: &str = "motor.efficiency_map.power_w";
+    let is_power =
+        value_at(tree, "motor.efficiency_map.kind").and_then(Value::as_str) == Some("power");
+    // An envelope with no power (all zero) has no fraction to keep.
+    if !is_power || old_peak_w.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return Ok(());
+    }
+    let new_peak_w = envelope_peak_w(tree)?;
+    let mut axis: Vec<f64> = numbers_at(tree, AXIS)?
+        .into_iter()
+        .map(|p| p * (new_peak_w / old_peak_w))
+        .collect();
+    if let Some(last) = axis.last_mut() {
+        // Rounding must not leave the axis a few ulps short of the peak it covered.
+        *last = last.max(new_peak_w);
+    }
+    set_key(
+        tree,
+        AXIS,
+        Value::Sequence(axis.into_iter().map(|x| Value::Number(x.into())).collect()),
+    )
+}
+
 /// A parameter value as the user wrote it (`2.5`, `refrence`), not as the parser holds it.
 fn value_text(value: &Value) -> String {
     serde_yaml::to_string(value).map_or_else(|_| "?".into(), |text| text.trim_end().to_string())
@@ -535,21 +580,17 @@ pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), C
     let int = |x: u64| Value::Number(x.into());
     match key {
         "motor.torque_scale" => {
+            let old_peak_w = envelope_peak_w(tree)?;
             let scale = positive_number(value)?;
             let max_nm = number_at(tree, "motor.max_torque_nm")?;
-            const TABLE: &str = "motor.torque_curve_nm";
-            let table: Vec<f64> = list_at(tree, TABLE)?
-                .iter()
-                .map(|v| {
-                    v.as_f64()
-                        .ok_or(ConfigProblem::NonNumberInList { key: TABLE })
-                })
-                .collect::<Result<_, _>>()?;
+            let table = numbers_at(tree, "motor.torque_curve_nm")?;
             set_key(tree, "motor.max_torque_nm", num(max_nm * scale))?;
             let scaled = table.iter().map(|&t| num(t * scale)).collect();
-            set_key(tree, "motor.torque_curve_nm", Value::Sequence(scaled))
+            set_key(tree, "motor.torque_curve_nm", Value::Sequence(scaled))?;
+            rescale_power_map(tree, old_peak_w)
         }
         "motor.peak_power_w" => {
+            let old_peak_w = envelope_peak_w(tree)?;
             let power_w = positive_number(value)?;
             let max_nm = number_at(tree, "motor.max_torque_nm")?;
             const RPM: &str = "motor.torque_curve_rpm";
@@ -581,7 +622,8 @@ pub fn apply_override(tree: &mut Value, key: &str, value: Value) -> Result<(), C
                 tree,
                 "motor.torque_curve_nm",
                 Value::Sequence(nm.into_iter().map(num).collect()),
-            )
+            )?;
+            rescale_power_map(tree, old_peak_w)
         }
         "battery.cells_parallel" => {
             let parallel = whole_number(value)?;

@@ -50,6 +50,15 @@ pub enum EnvelopeRegion {
     OverSpeed,
 }
 
+/// The most shaft power the points of an envelope table give [W].
+pub fn envelope_peak_power_w(torque_curve_rpm: &[f64], torque_curve_nm: &[f64]) -> f64 {
+    torque_curve_rpm
+        .iter()
+        .zip(torque_curve_nm)
+        .map(|(rpm, nm)| rpm * std::f64::consts::PI / 30.0 * nm)
+        .fold(0.0, f64::max)
+}
+
 impl MotorParams {
     /// Largest speed of the envelope [rpm].
     pub fn max_speed_rpm(&self) -> f64 {
@@ -58,11 +67,7 @@ impl MotorParams {
 
     /// The most shaft power the envelope's points give [W] (FASTSim's `pwr_out_max_watts`).
     pub fn envelope_peak_power_w(&self) -> f64 {
-        self.torque_curve_rpm
-            .iter()
-            .zip(&self.torque_curve_nm)
-            .map(|(rpm, nm)| rpm * std::f64::consts::PI / 30.0 * nm)
-            .fold(0.0, f64::max)
+        envelope_peak_power_w(&self.torque_curve_rpm, &self.torque_curve_nm)
     }
 
     /// `T_env(rpm)`: linear interpolation in the table, 0 above its last speed, the first value
