@@ -86,6 +86,13 @@ pub fn summary_rows(
     if let Some(t) = &s.temperature {
         rows.push(("battery temperature", battery_temperature_text(t)));
     }
+    if let Some(c) = &s.climate {
+        let cabin = match (c.cabin_temperature_start_c, c.cabin_temperature_end_c) {
+            (Some(start), Some(end)) => format!("; cabin {start:.1} -> {end:.1} °C"),
+            _ => String::new(),
+        };
+        rows.push(("hvac", format!("{:.1} Wh{cabin}", c.hvac_energy_wh)));
+    }
     rows.extend(extra);
     rows.extend(wall_row);
     if let (Some(range_km), Some(empty_s)) = (s.driven_range_km, s.battery_empty_at_s) {

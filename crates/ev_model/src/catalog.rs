@@ -178,10 +178,165 @@ const TEMPERATURE: Bounds = Bounds::between(
 
 /// Keys a parameter file may leave out and the default tree does not hold (their absence
 /// means something: the initial temperature is then the ambient).
-pub const ABSENT_BY_DEFAULT: &[&str] = &["battery.temperature_initial_c"];
+pub const ABSENT_BY_DEFAULT: &[&str] = &[
+    "battery.temperature_initial_c",
+    "cabin.temperature_initial_c",
+];
+
+/// The rows of one climate control under the key prefix `$prefix` (docs/model.md, "Cabin and
+/// climate control"): the cabin's HVAC and the pack's conditioning take the same keys.
+macro_rules! climate_control_rows {
+    ($prefix:literal, $what:literal) => {
+        [
+            choice(
+                concat!($prefix, ".model"),
+                &["none", "active"],
+                concat!(
+                    $what,
+                    ": none, or active (heats below, cools above the window)"
+                ),
+            ),
+            number(
+                concat!($prefix, ".set_point_c"),
+                TEMPERATURE,
+                Some("degC"),
+                concat!($what, ": the temperature it holds"),
+            ),
+            number(
+                concat!($prefix, ".deadband_k"),
+                Bounds::non_negative_to(100.0),
+                Some("K"),
+                concat!($what, ": idle within this of the set point"),
+            ),
+            number(
+                concat!($prefix, ".proportional_gain_w_per_k"),
+                Bounds::non_negative_to(1e6),
+                Some("W/K"),
+                concat!($what, ": heat per kelvin from the set point"),
+            ),
+            number(
+                concat!($prefix, ".integral_gain_w_per_k_s"),
+                Bounds::non_negative_to(1e6),
+                Some("W/(K.s)"),
+                concat!($what, ": integral term's growth per kelvin and second"),
+            ),
+            number(
+                concat!($prefix, ".integral_max_w"),
+                Bounds::non_negative_to(1e7),
+                Some("W"),
+                concat!($what, ": most heat the integral term holds"),
+            ),
+            number(
+                concat!($prefix, ".max_thermal_power_w"),
+                Bounds::non_negative_to(1e7),
+                Some("W"),
+                concat!($what, ": most heat it moves, heating or cooling"),
+            ),
+            number(
+                concat!($prefix, ".max_electrical_power_w"),
+                Bounds::non_negative_to(1e7),
+                Some("W"),
+                concat!($what, ": most electrical power it draws from the pack"),
+            ),
+            choice(
+                concat!($prefix, ".heating"),
+                &["resistive", "heat_pump"],
+                concat!(
+                    $what,
+                    ": heats with a resistive heater (COP 1) or a heat pump"
+                ),
+            ),
+            number(
+                concat!($prefix, ".heating_cop"),
+                Bounds::positive_to(100.0),
+                None,
+                concat!($what, ": heat per electrical watt of the heat pump"),
+            ),
+            number(
+                concat!($prefix, ".cooling_cop"),
+                Bounds::positive_to(100.0),
+                None,
+                concat!($what, ": heat removed per electrical watt when cooling"),
+            ),
+        ]
+    };
+}
+
+/// `parts` one after the other, `N` rows in all.
+const fn joined<const N: usize>(parts: &[&[ParameterInfo]]) -> [ParameterInfo; N] {
+    let mut out = [parts[0][0]; N];
+    let (mut part, mut n) = (0, 0);
+    while part < parts.len() {
+        let mut i = 0;
+        while i < parts[part].len() {
+            out[n] = parts[part][i];
+            (i, n) = (i + 1, n + 1);
+        }
+        part += 1;
+    }
+    assert!(n == N, "N is the rows' count");
+    out
+}
+
+const CONDITIONING: [ParameterInfo; 11] =
+    climate_control_rows!("battery.thermal.conditioning", "Pack conditioning");
+
+const CABIN: &[ParameterInfo] = &[
+    choice(
+        "cabin.model",
+        &["none", "lumped"],
+        "Cabin: none (an open vehicle) or lumped (one heat capacity behind a conductance)",
+    ),
+    number(
+        "cabin.heat_capacity_j_per_k",
+        Bounds::positive_to(1e9),
+        Some("J/K"),
+        "Cabin: heat capacity of its air and interior",
+    ),
+    number(
+        "cabin.conductance_w_per_k",
+        Bounds::positive_to(1e6),
+        Some("W/K"),
+        "Cabin: thermal conductance to the ambient",
+    ),
+    number(
+        "cabin.solar_load_w",
+        Bounds::non_negative_to(1e6),
+        Some("W"),
+        "Cabin: sun absorbed, held over the run",
+    ),
+    number(
+        "cabin.temperature_initial_c",
+        TEMPERATURE,
+        Some("degC"),
+        "Cabin temperature at the start (absent: the ambient)",
+    ),
+];
+
+const HVAC: [ParameterInfo; 11] = climate_control_rows!("cabin.hvac", "Cabin HVAC");
+
+const PARTS: &[&[ParameterInfo]] = &[
+    MODEL_BEFORE_CONDITIONING,
+    &CONDITIONING,
+    MODEL_AFTER_CONDITIONING,
+    CABIN,
+    &HVAC,
+];
+
+const PARAMETER_COUNT: usize = {
+    let (mut part, mut n) = (0, 0);
+    while part < PARTS.len() {
+        n += PARTS[part].len();
+        part += 1;
+    }
+    n
+};
 
 /// Every model key, in parameter-file order.
-pub const PARAMETERS: &[ParameterInfo] = &[
+pub const PARAMETERS: &[ParameterInfo] = &joined::<PARAMETER_COUNT>(PARTS);
+
+/// The keys up to the pack's lumped thermal model.
+const MODEL_BEFORE_CONDITIONING: &[ParameterInfo] = &[
     number(
         "vehicle.mass_kg",
         Bounds::positive_to(1e6),
@@ -509,6 +664,10 @@ pub const PARAMETERS: &[ParameterInfo] = &[
         Some("s"),
         "Lumped thermal model: thermal time constant (resistance x heat capacity)",
     ),
+];
+
+/// The keys after the pack's conditioning, to the driver's.
+const MODEL_AFTER_CONDITIONING: &[ParameterInfo] = &[
     choice(
         "battery.temperature_effects.model",
         &["none", "arrhenius"],
@@ -549,6 +708,35 @@ pub const PARAMETERS: &[ParameterInfo] = &[
         Bounds::positive_to(1e6),
         Some("A.h"),
         "Temperature effects: Q at an ambient of the second ambient",
+    ),
+    choice(
+        "battery.derating.model",
+        &["none", "window"],
+        "Pack power limit by cell temperature: none, or window (full inside, none at its ends)",
+    ),
+    number(
+        "battery.derating.cold_zero_c",
+        TEMPERATURE,
+        Some("degC"),
+        "Derating: no discharge power at or below this cell temperature",
+    ),
+    number(
+        "battery.derating.cold_full_c",
+        TEMPERATURE,
+        Some("degC"),
+        "Derating: full discharge power from this cell temperature",
+    ),
+    number(
+        "battery.derating.hot_full_c",
+        TEMPERATURE,
+        Some("degC"),
+        "Derating: full discharge power up to this cell temperature",
+    ),
+    number(
+        "battery.derating.hot_zero_c",
+        TEMPERATURE,
+        Some("degC"),
+        "Derating: no discharge power at or above this cell temperature",
     ),
     number(
         "driver.kp",
@@ -638,6 +826,10 @@ mod tests {
             ("_s", "s"),
             ("_c", "degC"),
             ("_k_per_w", "K/W"),
+            ("_k", "K"),
+            ("_w_per_k", "W/K"),
+            ("_w_per_k_s", "W/(K.s)"),
+            ("_j_per_k", "J/K"),
         ];
         for p in PARAMETERS {
             // The longest suffix that matches names the unit.

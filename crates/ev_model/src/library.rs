@@ -29,6 +29,11 @@ pub const VEHICLES: &[Vehicle] = &[
     // FASTSim 3.1.0's bundled BEVs.
     vehicle!("leaf_2016_30kwh", "params/vehicles/leaf_2016_30kwh.yaml"),
     vehicle!("bolt_2020", "params/vehicles/bolt_2020.yaml"),
+    // bolt_2020 with FASTSim's cabin, HVAC and pack thermal model (benches/fastsim_thermal.py).
+    vehicle!(
+        "bolt_2020_thermal",
+        "params/vehicles/bolt_2020_thermal.yaml"
+    ),
     vehicle!("model3_rwd_2022", "params/vehicles/model3_rwd_2022.yaml"),
     vehicle!("zoe_ze50_2022", "params/vehicles/zoe_ze50_2022.yaml"),
     // FASTSim 2.1.5's database BEVs with EPA label values.

@@ -278,6 +278,24 @@ pub const SIGNALS: &[SignalInfo] = &[
             |r| r.state.battery_temperature_c,
         ),
     ),
+    only(
+        Exposure::Fmu,
+        real(
+            "cabin_temperature_c",
+            Some("degC"),
+            "Cabin temperature at the end of the step, with a cabin (docs/model.md, \"Cabin and climate control\")",
+            |r| r.state.cabin_temperature_c,
+        ),
+    ),
+    only(
+        Exposure::Fmu,
+        real(
+            "hvac_power_w",
+            Some("W"),
+            "Electrical power of the cabin's HVAC and the pack's conditioning",
+            |r| r.outputs.hvac_power_w,
+        ),
+    ),
 ];
 
 /// Joules to watt-hours, divided as the run's summary divides (`regen_wh`, `friction_brake_wh`),

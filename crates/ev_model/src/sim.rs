@@ -166,6 +166,38 @@ pub struct LedgerWh {
     /// temperature"): generated = stored + to the ambient.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub battery_heat: Option<HeatWh>,
+    /// The climate controls' energy and the cabin's heat, when they are on (docs/model.md,
+    /// "Cabin and climate control").
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub climate: Option<ClimateWh>,
+}
+
+/// The climate controls' electrical energy and where the cabin's heat went, in Wh.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct ClimateWh {
+    pub hvac_cabin: f64,
+    pub hvac_battery: f64,
+    pub battery_heat_conditioning: f64,
+    pub cabin_heat_hvac: f64,
+    pub cabin_heat_sun: f64,
+    pub cabin_heat_stored: f64,
+    pub cabin_heat_to_ambient: f64,
+}
+
+/// The climate over a run with a cabin or the pack's conditioning (summary keys
+/// `hvac_energy_wh`, `cabin_temperature_*`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClimateSummary {
+    /// Electrical energy of the cabin's HVAC and the pack's conditioning [Wh].
+    pub hvac_energy_wh: f64,
+    /// The cabin's temperature; absent without a cabin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cabin_temperature_start_c: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cabin_temperature_end_c: Option<f64>,
+    /// `|hvac + sun − stored − to ambient|` relative to the cabin's heat.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cabin_heat_closure_error: Option<f64>,
 }
 
 /// Where the cells' heat went, in Wh.
@@ -205,6 +237,7 @@ impl From<&model::EnergyLedger> for LedgerWh {
             regen_at_wheel: wh(l.regen_wheel_j),
             battery_ohmic: wh(l.battery_ohmic_j),
             battery_heat: None,
+            climate: None,
         }
     }
 }
@@ -253,6 +286,9 @@ pub struct Summary {
     /// Absent unless the parameters model temperature ([`Params::models_temperature`]).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub temperature: Option<TemperatureSummary>,
+    /// Absent unless the climate controls run ([`Params::climate_on`]).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub climate: Option<ClimateSummary>,
     /// The standard performance tests of these parameters (flat keys: `accel_0_50_s`,
     /// `top_speed_kmh`, …); the starting torque is the one this cycle asks for.
     #[serde(flatten)]
@@ -566,8 +602,26 @@ impl Drive {
                     battery_heat_stored: ledger.battery_heat_stored_j / 3600.0,
                     battery_heat_to_ambient: ledger.battery_heat_to_ambient_j / 3600.0,
                 }),
+                climate: params.climate_on().then(|| ClimateWh {
+                    hvac_cabin: ledger.hvac_cabin_j / 3600.0,
+                    hvac_battery: ledger.hvac_battery_j / 3600.0,
+                    battery_heat_conditioning: ledger.battery_heat_conditioning_j / 3600.0,
+                    cabin_heat_hvac: ledger.cabin_heat_hvac_j / 3600.0,
+                    cabin_heat_sun: ledger.cabin_heat_sun_j / 3600.0,
+                    cabin_heat_stored: ledger.cabin_heat_stored_j / 3600.0,
+                    cabin_heat_to_ambient: ledger.cabin_heat_to_ambient_j / 3600.0,
+                }),
                 ..LedgerWh::from(ledger)
             },
+            climate: params.climate_on().then(|| {
+                let cabin = params.models_cabin();
+                ClimateSummary {
+                    hvac_energy_wh: ledger.hvac_j() / 3600.0,
+                    cabin_temperature_start_c: cabin.then(|| params.cabin_temperature_initial_c()),
+                    cabin_temperature_end_c: cabin.then_some(state.cabin_temperature_c),
+                    cabin_heat_closure_error: cabin.then(|| ledger.cabin_heat_closure_error()),
+                }
+            }),
             temperature: params.models_temperature().then(|| {
                 // Where `State::new` starts every run.
                 let start_c = params.battery_temperature_initial_c();

@@ -2,21 +2,13 @@
 //! closed form, the lumped thermal model against its exponential, the heat in the ledger, the
 //! refusals, and the paper's vehicle unchanged while temperature is not asked for.
 
-use ev_model::config;
 use ev_model::cycle::Cycle;
 use ev_model::model::{self, thermal, Caches, Params, State};
 use ev_model::sim::{self, RunOptions, Summary};
 
-fn with(overrides: &[&str]) -> Params {
-    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    config::load(None, "vehicle_plant", &overrides).expect("valid overrides")
-}
+mod common;
 
-fn refusal(overrides: &[&str]) -> (Option<String>, String) {
-    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    let e = config::load(None, "vehicle_plant", &overrides).expect_err("refused");
-    (e.key.clone(), e.to_string())
-}
+use common::{refusal, with};
 
 fn wltc(p: &Params) -> (Summary, State) {
     let c = Cycle::built_in("wltc_class1").unwrap();
@@ -81,7 +73,7 @@ fn lumped_cell_under_constant_heat_follows_the_exponential_of_r_th_and_tau() {
         let mut stored_j = 0.0;
         for k in 1..=steps {
             stored_j +=
-                thermal::step(t, cells, 20.0, &mut cell_c, pack_heat_w, dt_s, gain).stored_j;
+                thermal::step(t, cells, 20.0, &mut cell_c, pack_heat_w, 0.0, dt_s, gain).stored_j;
             let t_s = k as f64 * dt_s;
             let expected = 20.0 + settled_rise_c * (1.0 - (-t_s / t.time_constant_s).exp());
             assert!(

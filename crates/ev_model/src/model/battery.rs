@@ -6,7 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::ecm::{BatteryModel, EcmParams};
-use super::thermal::{Arrhenius, CellConstants, TemperatureEffectsParams, ThermalParams};
+use super::thermal::{
+    Arrhenius, CellConstants, DeratingParams, TemperatureEffectsParams, ThermalParams,
+};
 
 /// `battery.*` parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,6 +55,10 @@ pub struct BatteryParams {
     /// The generic cell at a second ambient temperature; off by default.
     #[serde(default)]
     pub temperature_effects: TemperatureEffectsParams,
+    /// The pack's power limit by its temperature (docs/model.md, "Cabin and climate control");
+    /// off by default.
+    #[serde(default)]
+    pub derating: DeratingParams,
 }
 
 /// Where the cell model's denominators stop: `Q − it` and `it + 0.1·Q` never get below this

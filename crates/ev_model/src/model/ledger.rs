@@ -1,7 +1,8 @@
 //! The energy ledger: where every joule drawn from the battery terminals went.
 //!
-//! `battery = aux + motor_inverter_loss + drivetrain_loss + aero + rolling + grade +
-//! friction_brake + kinetic` must hold to rounding. Regen is inside it (wheel energy that came
+//! `battery = aux + hvac_cabin + hvac_battery + motor_inverter_loss + drivetrain_loss + aero +
+//! rolling + grade + friction_brake + kinetic` must hold to rounding (the HVAC terms are 0
+//! without a cabin or the pack's conditioning). Regen is inside it (wheel energy that came
 //! back minus its losses) and is also kept on its own, as are the battery's internal ohmic
 //! losses (energy the cells lost before the terminals).
 
@@ -38,6 +39,34 @@ pub struct EnergyLedger {
     /// Heat the cells gave to the ambient.
     #[serde(default)]
     pub battery_heat_to_ambient_j: f64,
+    /// Heat the pack's conditioning put into the cells (negative cooling; docs/model.md,
+    /// "Cabin and climate control").
+    #[serde(default)]
+    pub battery_heat_conditioning_j: f64,
+    /// Electrical energy of the cabin's HVAC, from the pack.
+    #[serde(default)]
+    pub hvac_cabin_j: f64,
+    /// Electrical energy of the pack's conditioning, from the pack.
+    #[serde(default)]
+    pub hvac_battery_j: f64,
+    /// The cabin's heat: from the HVAC (negative cooling), from the sun, held in its heat
+    /// capacity, to the ambient; `hvac + sun = stored + to ambient`.
+    #[serde(default)]
+    pub cabin_heat_hvac_j: f64,
+    #[serde(default)]
+    pub cabin_heat_sun_j: f64,
+    #[serde(default)]
+    pub cabin_heat_stored_j: f64,
+    #[serde(default)]
+    pub cabin_heat_to_ambient_j: f64,
+}
+
+/// What the climate controls did over one step, when they are on.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ClimateFlows {
+    pub hvac_cabin_j: f64,
+    pub hvac_battery_j: f64,
+    pub cabin: super::climate::CabinHeat,
 }
 
 /// What one step moved, as the ledger books it: every energy is force × the step's
@@ -67,6 +96,8 @@ pub struct StepFlows {
     pub grade_n: f64,
     pub battery_ohmic_w: f64,
     pub battery_heat: super::thermal::HeatStep,
+    /// `None` without a cabin or the pack's conditioning: nothing to book.
+    pub climate: Option<ClimateFlows>,
 }
 
 impl EnergyLedger {
@@ -105,11 +136,21 @@ impl EnergyLedger {
         self.battery_heat_j += f.battery_heat.generated_j;
         self.battery_heat_stored_j += f.battery_heat.stored_j;
         self.battery_heat_to_ambient_j += f.battery_heat.to_ambient_j;
+        if let Some(c) = &f.climate {
+            self.battery_heat_conditioning_j += f.battery_heat.conditioning_j;
+            self.hvac_cabin_j += c.hvac_cabin_j;
+            self.hvac_battery_j += c.hvac_battery_j;
+            self.cabin_heat_hvac_j += c.cabin.from_hvac_j;
+            self.cabin_heat_sun_j += c.cabin.from_sun_j;
+            self.cabin_heat_stored_j += c.cabin.stored_j;
+            self.cabin_heat_to_ambient_j += c.cabin.to_ambient_j;
+        }
     }
 
     /// Sum of the places energy went.
     pub fn accounted_j(&self) -> f64 {
         self.auxiliary_j
+            + self.hvac_j()
             + self.motor_inverter_loss_j
             + self.drivetrain_loss_j
             + self.aero_j
@@ -124,13 +165,27 @@ impl EnergyLedger {
         (self.battery_j - self.accounted_j()).abs() / self.battery_j.abs().max(1.0)
     }
 
+    /// Electrical energy of the cabin's HVAC and the pack's conditioning.
+    pub fn hvac_j(&self) -> f64 {
+        self.hvac_cabin_j + self.hvac_battery_j
+    }
+
+    /// `|hvac + sun − stored − to ambient| / max(|hvac| + sun, 1 J)`: the cabin's heat balance.
+    pub fn cabin_heat_closure_error(&self) -> f64 {
+        let input_j = self.cabin_heat_hvac_j + self.cabin_heat_sun_j;
+        (input_j - self.cabin_heat_stored_j - self.cabin_heat_to_ambient_j).abs()
+            / (self.cabin_heat_hvac_j.abs() + self.cabin_heat_sun_j.abs()).max(1.0)
+    }
+
     pub fn battery_wh(&self) -> f64 {
         self.battery_j / 3600.0
     }
 
-    /// `|heat − stored − to ambient| / max(heat, 1 J)`: the thermal balance's closure error.
+    /// `|heat + conditioning − stored − to ambient| / max(|heat| + |conditioning|, 1 J)`: the
+    /// thermal balance's closure error.
     pub fn heat_closure_error(&self) -> f64 {
-        (self.battery_heat_j - self.battery_heat_stored_j - self.battery_heat_to_ambient_j).abs()
-            / self.battery_heat_j.abs().max(1.0)
+        let input_j = self.battery_heat_j + self.battery_heat_conditioning_j;
+        (input_j - self.battery_heat_stored_j - self.battery_heat_to_ambient_j).abs()
+            / (self.battery_heat_j.abs() + self.battery_heat_conditioning_j.abs()).max(1.0)
     }
 }

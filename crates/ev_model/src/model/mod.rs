@@ -15,6 +15,7 @@
 pub mod battery;
 pub mod brakes;
 pub mod cells;
+pub mod climate;
 pub mod driver;
 pub mod ecm;
 pub mod efficiency_map;
@@ -30,6 +31,10 @@ pub mod vehicle;
 pub use battery::{BatteryParams, BatteryState, BatteryStep};
 pub use brakes::{BrakeParams, BrakeSplit};
 pub use cells::{CellModel, EcmCells, GenericCells};
+pub use climate::{
+    CabinHvac, CabinModel, CabinParams, ClimateControl, ClimateState, ControlModel, HeatSource,
+    PackConditioning,
+};
 pub use driver::{DriverParams, DriverState, PedalScales, Pedals};
 pub use ecm::{BatteryModel, EcmParams, EcmState};
 pub use efficiency_map::{EfficiencyMap, MapKind};
@@ -38,8 +43,8 @@ pub use ledger::EnergyLedger;
 pub use motor::{EnvelopeRegion, MotorParams, TractionTorque};
 pub use params::{AuxiliaryParams, ParamError, ParamProblem, Params};
 pub use thermal::{
-    Arrhenius, CellConstants, EffectsModel, EnvironmentParams, TemperatureEffectsParams,
-    ThermalModel, ThermalParams,
+    Arrhenius, CellConstants, DeratingModel, DeratingParams, EffectsModel, EnvironmentParams,
+    TemperatureEffectsParams, ThermalModel, ThermalParams,
 };
 pub use transmission::Drivetrain;
 pub use vehicle::{RoadLoad, RoadParams, VehicleParams};
@@ -88,6 +93,12 @@ pub struct State {
     /// The cells' temperature (docs/model.md, "Battery temperature") [°C].
     #[serde(default = "default_temperature_c")]
     pub battery_temperature_c: f64,
+    /// The cabin's temperature (docs/model.md, "Cabin and climate control") [°C].
+    #[serde(default = "default_temperature_c")]
+    pub cabin_temperature_c: f64,
+    /// The climate controls' integral terms.
+    #[serde(default)]
+    pub climate: ClimateState,
 }
 
 fn default_temperature_c() -> f64 {
@@ -105,6 +116,8 @@ impl State {
             ledger: EnergyLedger::default(),
             ecm: EcmState::default(),
             battery_temperature_c: params.battery_temperature_initial_c(),
+            cabin_temperature_c: params.cabin_temperature_initial_c(),
+            climate: ClimateState::default(),
         }
     }
 
@@ -154,6 +167,8 @@ pub struct Caches {
     battery_filter: GainCache,
     #[serde(default)]
     battery_thermal: GainCache,
+    #[serde(default)]
+    cabin_thermal: GainCache,
     exp_zone: battery::ExpZoneCache,
     ecm_gains: [GainCache; 2],
     grade: vehicle::Grade,
@@ -243,6 +258,8 @@ pub struct Outputs {
     pub rolling_force_n: f64,
     pub grade_force_n: f64,
     pub brakes: BrakeSplit,
+    /// Electrical power of the cabin's HVAC and the pack's conditioning, held over the step.
+    pub hvac_power_w: f64,
     pub battery: BatteryStep,
     pub soc: f64,
     pub limits: Limits,
@@ -365,6 +382,7 @@ pub fn step_battery(
         let cell = prepared.cell(params, state);
         let (cell_voc, max_pack_power_w, source) =
             C::source(&params.battery, &cell, state, caches, dt_s);
+        let max_pack_power_w = prepared.power_limit_w(params, state, max_pack_power_w);
         let step = C::draw(
             &params.battery,
             state,
@@ -374,7 +392,7 @@ pub fn step_battery(
             dt_s,
             prepared.battery_filter_gain,
         );
-        prepared.heat(params, &cell, state, &step);
+        prepared.heat(params, &cell, state, &step, 0.0);
         step
     })
 }
@@ -394,6 +412,12 @@ pub struct Prepared {
     pub battery_thermal_gain: f64,
     /// The cell's temperature effects, `None` when off.
     pub temperature_effects: Option<Arrhenius>,
+    /// A cabin or the pack's conditioning is on: the step runs the climate controls.
+    pub climate_on: bool,
+    /// `1 − exp(−dt·UA/C)` of the cabin.
+    pub cabin_gain: f64,
+    /// The pack's power limit follows its temperature (`battery.derating.model: window`).
+    pub derating_on: bool,
 }
 
 impl Prepared {
@@ -403,6 +427,9 @@ impl Prepared {
             battery_filter_gain: low_pass_gain(dt_s, params.battery.current_filter_tau_s),
             battery_thermal_gain: low_pass_gain(dt_s, params.battery.thermal.time_constant_s),
             temperature_effects: params.battery.arrhenius(),
+            climate_on: params.climate_on(),
+            cabin_gain: low_pass_gain(dt_s, params.cabin.time_constant_s()),
+            derating_on: params.battery.derating.model != thermal::DeratingModel::None,
         }
     }
 
@@ -416,6 +443,22 @@ impl Prepared {
             battery_filter_gain: caches.battery_filter.gain(dt_s, b.current_filter_tau_s),
             battery_thermal_gain: caches.battery_thermal.gain(dt_s, b.thermal.time_constant_s),
             temperature_effects: b.arrhenius(),
+            climate_on: params.climate_on(),
+            cabin_gain: caches
+                .cabin_thermal
+                .gain(dt_s, params.cabin.time_constant_s()),
+            derating_on: b.derating.model != thermal::DeratingModel::None,
+        }
+    }
+
+    /// The pack's power limit `max_pack_power_w`, derated by the cells' temperature at the
+    /// step's start when the parameters ask (docs/model.md, "Cabin and climate control").
+    #[inline(always)]
+    fn power_limit_w(&self, params: &Params, state: &State, max_pack_power_w: f64) -> f64 {
+        if self.derating_on {
+            max_pack_power_w * params.battery.derating.factor(state.battery_temperature_c)
+        } else {
+            max_pack_power_w
         }
     }
 
@@ -430,7 +473,8 @@ impl Prepared {
     }
 
     /// The cells' heat over the step that drew `step` (`N·(R·I² − ∂E/∂T·I·T)` at the step's
-    /// start temperature), into the lumped model: the new temperature and where the heat went.
+    /// start temperature) and the conditioning's `conditioning_w`, into the lumped model: the
+    /// new temperature and where the heat went.
     #[inline(always)]
     fn heat(
         &self,
@@ -438,6 +482,7 @@ impl Prepared {
         cell: &CellConstants,
         state: &mut State,
         step: &BatteryStep,
+        conditioning_w: f64,
     ) -> thermal::HeatStep {
         let b = &params.battery;
         // Temperature off (the default): no reversible heat and no lumped step to take.
@@ -445,6 +490,7 @@ impl Prepared {
             let generated_j = step.ohmic_loss_w * self.dt_s;
             return thermal::HeatStep {
                 generated_j,
+                conditioning_j: 0.0,
                 stored_j: 0.0,
                 to_ambient_j: generated_j,
             };
@@ -457,6 +503,7 @@ impl Prepared {
             params.environment.ambient_temperature_c,
             &mut state.battery_temperature_c,
             step.ohmic_loss_w + reversible_w,
+            conditioning_w,
             self.dt_s,
             self.battery_thermal_gain,
         )
@@ -642,6 +689,7 @@ fn step_with<C: CellModel>(
     let cell = prepared.cell(params, state);
     let (cell_voc, max_pack_power_w, source) =
         C::source(&params.battery, &cell, state, caches, dt_s);
+    let max_pack_power_w = prepared.power_limit_w(params, state, max_pack_power_w);
 
     // Motor: the accelerator's torque within the envelope; none from an empty battery, which
     // (not the motor) is then what limits the vehicle.
@@ -684,6 +732,14 @@ fn step_with<C: CellModel>(
     };
     let per_dt = body.per_dt;
     let aux_w = min_of_number(params.auxiliary.power_w, max_pack_power_w);
+    // Climate: the HVAC and the pack's conditioning beside the auxiliaries, within what the
+    // cells have left; off (the default), the loads are the auxiliaries' bit for bit.
+    let (climate, loads_w) = if prepared.climate_on {
+        let d = climate_demands(params, state, dt_s).within(max_pack_power_w - aux_w);
+        (d, aux_w + d.electrical_w())
+    } else {
+        (climate::Demands::default(), aux_w)
+    };
 
     // Traction within the cells' budget, then regen at the step's mean motor speed.
     let drive = traction(
@@ -691,7 +747,7 @@ fn step_with<C: CellModel>(
         &drivetrain,
         &body,
         torque_nm,
-        max_pack_power_w - aux_w,
+        max_pack_power_w - loads_w,
         &mut limits,
     );
     let distance_m = drive.distance_m;
@@ -706,7 +762,7 @@ fn step_with<C: CellModel>(
     );
 
     // Cells: the step's draw.
-    let pack_power_w = drive.electrical_w + regen_electrical_w + aux_w;
+    let pack_power_w = drive.electrical_w + regen_electrical_w + loads_w;
     let battery_step = C::draw(
         &params.battery,
         state,
@@ -716,7 +772,18 @@ fn step_with<C: CellModel>(
         dt_s,
         prepared.battery_filter_gain,
     );
-    let battery_heat = prepared.heat(params, &cell, state, &battery_step);
+    let battery_heat = prepared.heat(
+        params,
+        &cell,
+        state,
+        &battery_step,
+        climate.battery.thermal_w,
+    );
+    let climate_flows = if prepared.climate_on {
+        Some(climate_step(params, prepared, state, &climate))
+    } else {
+        None
+    };
 
     state.ledger.record(&ledger::StepFlows {
         dt_s,
@@ -740,6 +807,7 @@ fn step_with<C: CellModel>(
         grade_n: road.grade_n,
         battery_ohmic_w: battery_step.ohmic_loss_w,
         battery_heat,
+        climate: climate_flows,
     });
 
     state.speed_mps = drive.end_speed_mps;
@@ -767,8 +835,57 @@ fn step_with<C: CellModel>(
         rolling_force_n: road.rolling_n,
         grade_force_n: road.grade_n,
         brakes: split,
+        hvac_power_w: climate.electrical_w(),
         battery: battery_step,
         soc: state.battery.soc,
         limits,
+    }
+}
+
+/// What the cabin's HVAC and the pack's conditioning ask for at the step's start temperatures,
+/// advancing their integral terms.
+#[inline(never)]
+fn climate_demands(params: &Params, state: &mut State, dt_s: f64) -> climate::Demands {
+    let cabin = if params.cabin.model == CabinModel::Lumped {
+        params.cabin.hvac.demand(
+            state.cabin_temperature_c,
+            &mut state.climate.cabin_integral_w,
+            dt_s,
+        )
+    } else {
+        climate::Demand::default()
+    };
+    let battery = params.battery.thermal.conditioning.demand(
+        state.battery_temperature_c,
+        &mut state.climate.battery_integral_w,
+        dt_s,
+    );
+    climate::Demands { cabin, battery }
+}
+
+/// The cabin over the step with its HVAC's heat, and what the ledger books of both controls.
+#[inline(never)]
+fn climate_step(
+    params: &Params,
+    prepared: &Prepared,
+    state: &mut State,
+    demands: &climate::Demands,
+) -> ledger::ClimateFlows {
+    let cabin = if params.cabin.model == CabinModel::Lumped {
+        climate::cabin_step(
+            &params.cabin,
+            params.environment.ambient_temperature_c,
+            &mut state.cabin_temperature_c,
+            demands.cabin.thermal_w,
+            prepared.dt_s,
+            prepared.cabin_gain,
+        )
+    } else {
+        climate::CabinHeat::default()
+    };
+    ledger::ClimateFlows {
+        hvac_cabin_j: demands.cabin.electrical_w * prepared.dt_s,
+        hvac_battery_j: demands.battery.electrical_w * prepared.dt_s,
+        cabin,
     }
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::battery::BatteryParams;
 use super::brakes::BrakeParams;
+use super::climate::{CabinModel, CabinParams, ClimateControl, ControlDefaults, ControlModel};
 use super::driver::{DriverParams, PedalScales};
 use super::motor::MotorParams;
 use super::thermal::{self, EffectsModel, EnvironmentParams};
@@ -36,6 +37,9 @@ pub struct Params {
     pub auxiliary: AuxiliaryParams,
     pub battery: BatteryParams,
     pub driver: DriverParams,
+    /// A closed cabin and its HVAC (docs/model.md, "Cabin and climate control"); absent: open.
+    #[serde(default)]
+    pub cabin: CabinParams,
 }
 
 /// A parameter the model refuses: its key path and what is wrong with it.
@@ -159,6 +163,19 @@ pub enum ParamProblem {
     },
     #[error("temperature effects are defined for the generic cell only (battery.model: generic)")]
     EffectsNeedGenericCell,
+    /// A temperature of a window that is not above the one before it (`below`, by key).
+    #[error("must be above {below} ({bound} °C), got {got}")]
+    NotAbove {
+        below: &'static str,
+        bound: f64,
+        got: f64,
+    },
+    /// A model that another, switched on, acts on (`by`) but that is off.
+    #[error("must be {needs} for {by}")]
+    NeedsModel {
+        needs: &'static str,
+        by: &'static str,
+    },
 }
 
 fn refuse(key: &str, problem: ParamProblem) -> ParamError {
@@ -273,6 +290,28 @@ fn too_few_points(key: &str) -> ParamError {
     )
 }
 
+/// A climate control's numbers under `prefix` (`cabin.hvac`, `battery.thermal.conditioning`),
+/// each named by its key.
+fn validate_climate_control<D: ControlDefaults>(
+    prefix: &str,
+    c: &ClimateControl<D>,
+) -> Result<(), ParamError> {
+    let values = [
+        ("set_point_c", c.set_point_c),
+        ("deadband_k", c.deadband_k),
+        ("proportional_gain_w_per_k", c.proportional_gain_w_per_k),
+        ("integral_gain_w_per_k_s", c.integral_gain_w_per_k_s),
+        ("integral_max_w", c.integral_max_w),
+        ("max_thermal_power_w", c.max_thermal_power_w),
+        ("max_electrical_power_w", c.max_electrical_power_w),
+        ("heating_cop", c.heating_cop),
+        ("cooling_cop", c.cooling_cop),
+    ];
+    values
+        .iter()
+        .try_for_each(|(name, value)| in_bounds(&format!("{prefix}.{name}"), *value))
+}
+
 fn check(key: &str, value: f64) -> Check<'_> {
     Check { key, value }
 }
@@ -294,6 +333,24 @@ impl Params {
     pub fn models_temperature(&self) -> bool {
         self.battery.thermal.model != thermal::ThermalModel::None
             || self.battery.temperature_effects.model != EffectsModel::None
+    }
+
+    /// The cabin's temperature at the start: `cabin.temperature_initial_c`, else the ambient
+    /// (a cold start) [°C].
+    pub fn cabin_temperature_initial_c(&self) -> f64 {
+        self.cabin
+            .temperature_initial_c
+            .unwrap_or(self.environment.ambient_temperature_c)
+    }
+
+    /// Does the vehicle have a closed cabin (`cabin.model: lumped`)?
+    pub fn models_cabin(&self) -> bool {
+        self.cabin.model == CabinModel::Lumped
+    }
+
+    /// Do the climate controls run: a cabin, or the pack's conditioning?
+    pub fn climate_on(&self) -> bool {
+        self.models_cabin() || self.battery.thermal.conditioning.model == ControlModel::Active
     }
 
     /// Refuse physically impossible values, naming the first offending key.
@@ -362,6 +419,29 @@ impl Params {
         in_bounds("driver.kd", d.kd)?;
         in_bounds("driver.feedforward_gain", d.feedforward_gain)?;
         in_bounds("driver.derivative_filter_tau_s", d.derivative_filter_tau_s)?;
+        self.validate_cabin()
+    }
+
+    /// The cabin and its HVAC: every value in its bounds whether or not the cabin is on (a
+    /// value a file gives is a value it means); the HVAC on needs the cabin on.
+    fn validate_cabin(&self) -> Result<(), ParamError> {
+        let c = &self.cabin;
+        in_bounds("cabin.heat_capacity_j_per_k", c.heat_capacity_j_per_k)?;
+        in_bounds("cabin.conductance_w_per_k", c.conductance_w_per_k)?;
+        in_bounds("cabin.solar_load_w", c.solar_load_w)?;
+        if let Some(t) = c.temperature_initial_c {
+            in_bounds("cabin.temperature_initial_c", t)?;
+        }
+        validate_climate_control("cabin.hvac", &c.hvac)?;
+        if c.hvac.model == ControlModel::Active && c.model != CabinModel::Lumped {
+            return Err(refuse(
+                "cabin.model",
+                ParamProblem::NeedsModel {
+                    needs: "lumped",
+                    by: "cabin.hvac.model: active",
+                },
+            ));
+        }
         Ok(())
     }
 
@@ -547,6 +627,17 @@ impl Params {
             t.cell_thermal_resistance_k_per_w,
         )?;
         in_bounds("battery.thermal.time_constant_s", t.time_constant_s)?;
+        validate_climate_control("battery.thermal.conditioning", &t.conditioning)?;
+        if t.conditioning.model == ControlModel::Active && t.model != thermal::ThermalModel::Lumped
+        {
+            return Err(refuse(
+                "battery.thermal.model",
+                ParamProblem::NeedsModel {
+                    needs: "lumped",
+                    by: "battery.thermal.conditioning.model: active",
+                },
+            ));
+        }
         let e = &b.temperature_effects;
         in_bounds(
             "battery.temperature_effects.nominal_ambient_c",
@@ -566,6 +657,7 @@ impl Params {
             "battery.temperature_effects.cell_capacity_ah",
             e.cell_capacity_ah,
         )?;
+        self.validate_derating()?;
         if e.model == EffectsModel::None {
             return Ok(());
         }
@@ -606,6 +698,33 @@ impl Params {
                         },
                     ));
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The derating window: each temperature in range; when on, each above the one before
+    /// (the full-power window may be a single temperature).
+    fn validate_derating(&self) -> Result<(), ParamError> {
+        let d = &self.battery.derating;
+        let window = [
+            ("battery.derating.cold_zero_c", d.cold_zero_c),
+            ("battery.derating.cold_full_c", d.cold_full_c),
+            ("battery.derating.hot_full_c", d.hot_full_c),
+            ("battery.derating.hot_zero_c", d.hot_zero_c),
+        ];
+        for (key, value) in window {
+            in_bounds(key, value)?;
+        }
+        if d.model == thermal::DeratingModel::None {
+            return Ok(());
+        }
+        for (i, pair) in window.windows(2).enumerate() {
+            let ((below, bound), (key, got)) = (pair[0], pair[1]);
+            // The full-power window's two ends may meet; the ramps need a width.
+            let ok = if i == 1 { got >= bound } else { got > bound };
+            if !ok {
+                return Err(refuse(key, ParamProblem::NotAbove { below, bound, got }));
             }
         }
         Ok(())

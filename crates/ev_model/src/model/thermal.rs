@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::climate::PackConditioning;
+
 /// 0 °C in kelvin: the Arrhenius terms take absolute temperatures.
 pub const ZERO_CELSIUS_K: f64 = 273.15;
 
@@ -57,6 +59,9 @@ pub struct ThermalParams {
     pub cell_thermal_resistance_k_per_w: f64,
     /// `R_th·C_th` [s].
     pub time_constant_s: f64,
+    /// Active heating and cooling of the pack, its power from the pack (docs/model.md, "Cabin
+    /// and climate control"); off by default.
+    pub conditioning: PackConditioning,
 }
 
 impl Default for ThermalParams {
@@ -65,6 +70,7 @@ impl Default for ThermalParams {
             model: ThermalModel::None,
             cell_thermal_resistance_k_per_w: 20.0,
             time_constant_s: 1800.0,
+            conditioning: PackConditioning::default(),
         }
     }
 }
@@ -212,16 +218,20 @@ impl CellConstants {
 pub struct HeatStep {
     /// Generated in the cells.
     pub generated_j: f64,
+    /// Put in by the pack's conditioning (negative cooling).
+    pub conditioning_j: f64,
     /// Into the cells' heat capacity (`N·C_th·ΔT`).
     pub stored_j: f64,
     /// To the ambient: the rest.
     pub to_ambient_j: f64,
 }
 
-/// Advance the cell temperature `cell_c` by one step of `dt_s` with `pack_heat_w` held over
-/// it. Lumped: `C·dT/dt = q − (T − T_a)/R_th`, whose exact solution for a held `q` is
+/// Advance the cell temperature `cell_c` by one step of `dt_s` with the cells' heat
+/// `pack_heat_w` and the conditioning's `conditioning_w` held over it. Lumped:
+/// `C·dT/dt = q − (T − T_a)/R_th`, whose exact solution for a held `q` is
 /// `T ← T + g·(T_a + q·R_th − T)`, `g = gain = 1 − exp(−dt/τ)`; the heat to the ambient is
 /// then `q·dt − C·ΔT`, the exact integral of `(T − T_a)/R_th` over the step.
+#[allow(clippy::too_many_arguments)] // each is one physical input of the step
 #[inline]
 pub fn step(
     thermal: &ThermalParams,
@@ -229,15 +239,18 @@ pub fn step(
     ambient_c: f64,
     cell_c: &mut f64,
     pack_heat_w: f64,
+    conditioning_w: f64,
     dt_s: f64,
     gain: f64,
 ) -> HeatStep {
     let generated_j = pack_heat_w * dt_s;
+    let conditioning_j = conditioning_w * dt_s;
     let stored_j = match thermal.model {
         ThermalModel::None => 0.0,
         ThermalModel::Lumped => {
             let n = f64::from(cells);
-            let settled_c = ambient_c + pack_heat_w / n * thermal.cell_thermal_resistance_k_per_w;
+            let heat_w = pack_heat_w + conditioning_w;
+            let settled_c = ambient_c + heat_w / n * thermal.cell_thermal_resistance_k_per_w;
             let rise_c = gain * (settled_c - *cell_c);
             *cell_c += rise_c;
             n * thermal.cell_heat_capacity_j_per_k() * rise_c
@@ -245,7 +258,54 @@ pub fn step(
     };
     HeatStep {
         generated_j,
+        conditioning_j,
         stored_j,
-        to_ambient_j: generated_j - stored_j,
+        to_ambient_j: generated_j + conditioning_j - stored_j,
+    }
+}
+
+/// Whether the pack's power limit follows its temperature (`battery.derating.model`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeratingModel {
+    #[default]
+    None,
+    /// Full power inside a window, linear to none at its two outer temperatures.
+    Window,
+}
+
+/// `battery.derating.*`: the discharge limit `V_oc²/4R0` times a factor of the cell temperature,
+/// 1 from `cold_full_c` to `hot_full_c`, falling linearly to 0 at `cold_zero_c` and `hot_zero_c`.
+///
+/// The defaults are ASSUMED, not measured: a window of 10 to 45 °C, no power at −30 and 60 °C.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeratingParams {
+    pub model: DeratingModel,
+    pub cold_zero_c: f64,
+    pub cold_full_c: f64,
+    pub hot_full_c: f64,
+    pub hot_zero_c: f64,
+}
+
+impl Default for DeratingParams {
+    fn default() -> Self {
+        Self {
+            model: DeratingModel::None,
+            cold_zero_c: -30.0,
+            cold_full_c: 10.0,
+            hot_full_c: 45.0,
+            hot_zero_c: 60.0,
+        }
+    }
+}
+
+impl DeratingParams {
+    /// The share of the pack's power limit left at `cell_c`, in [0, 1].
+    #[inline]
+    pub fn factor(&self, cell_c: f64) -> f64 {
+        let cold = (cell_c - self.cold_zero_c) / (self.cold_full_c - self.cold_zero_c);
+        let hot = (self.hot_zero_c - cell_c) / (self.hot_zero_c - self.hot_full_c);
+        cold.min(hot).clamp(0.0, 1.0)
     }
 }
