@@ -273,11 +273,12 @@ fn range_text(s: &sim::Summary) -> String {
 /// refused when the parameters model no temperature (every point would be the same run).
 fn ambient_values(params: &Params, spec: &str) -> Result<Vec<f64>> {
     const KEY: &str = "environment.ambient_temperature_c";
-    if !params.models_temperature() {
+    // A cabin's HVAC follows the ambient too (docs/model.md, "Cabin and climate control").
+    if !params.models_temperature() && !params.models_cabin() {
         anyhow::bail!(
             "--ambient-c: these parameters model no temperature, so every ambient gives the same \
              run; set battery.thermal.model=lumped and/or battery.temperature_effects.model=\
-             arrhenius (docs/model.md, \"Battery temperature\")"
+             arrhenius (docs/model.md, \"Battery temperature\"), or cabin.model=lumped"
         );
     }
     let assignment = format!("{KEY}={spec}");
