@@ -11,6 +11,8 @@
 #   python   the Python package (crates/ev_py, built into the bench venv) against the CLI and a
 #            1000-point sweep against FASTSim's Python API (benches/python_api.py; its table goes
 #            into benches/sections/python_package.md)
+#   thermal  the cabin, HVAC and pack conditioning against FASTSim 3.1's thermal Bolt, UDDS from a
+#            cold start at five ambients (benches/fastsim_thermal.py -> benches/sections/fastsim_thermal.md)
 #   online   the ROS figures (jitter, latency, lockstep, CPU) vs a plain rclpy plant, and the
 #            fleet of N plants in one process — inside scripts/in_netns.sh (loopback only).
 # Rounds are interleaved (ours, then each peer, N times) so that load from other processes on
@@ -146,6 +148,10 @@ cmd "$PY benches/calibrate.py --rounds $RUNS --bin $BIN/ev_plant --update benche
 "$PY" benches/calibrate.py --rounds "$RUNS" --bin "$BIN/ev_plant" \
     --update benches/sections/calibration.md > "$OUT/calibrate.json"
 record calibrate "$(cat "$OUT/calibrate.json")"
+cmd "$PY benches/fastsim_thermal.py --bin $BIN/ev_plant --update benches/sections/fastsim_thermal.md"
+"$PY" benches/fastsim_thermal.py --bin "$BIN/ev_plant" \
+    --update benches/sections/fastsim_thermal.md > "$OUT/fastsim_thermal.json"
+record fastsim_thermal "$(cat "$OUT/fastsim_thermal.json")"
 record load "{\"when\": \"after offline\", \"loadavg\": \"$(load)\"}"
 
 # --- online --------------------------------------------------------------------------------------

@@ -221,12 +221,15 @@ def test_params_describe_gives_the_bounds_that_set_refuses_outside():
         ev_plant.Params().set("vehicle.mass_kg", 0.0)  # the open end
     assert ev_plant.Params.describe("motor.torque_curve_rpm[3]")["unit"] == "rpm"
     assert ev_plant.Params.describe("battery.model")["choices"] == ["generic", "ecm"]
-    # Every key the default holds, in file order; the initial temperature only when given (its
+    # Every key the default holds, in file order; the initial temperatures only when given (their
     # absence means "the ambient").
     catalog = [row["key"] for row in ev_plant.Params.catalog()]
-    optional = "battery.temperature_initial_c"
-    assert [k for k in catalog if k != optional] == list(ev_plant.Params().flat())
-    assert set(catalog) == set(ev_plant.Params().set(optional, 10.0).flat())
+    optional = ["battery.temperature_initial_c", "cabin.temperature_initial_c"]
+    assert [k for k in catalog if k not in optional] == list(ev_plant.Params().flat())
+    given = ev_plant.Params()
+    for key in optional:
+        given = given.set(key, 10.0)
+    assert set(catalog) == set(given.flat())
     with pytest.raises(KeyError, match="vehicle.no_such_key"):
         ev_plant.Params.describe("vehicle.no_such_key")
 
