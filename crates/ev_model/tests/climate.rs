@@ -69,6 +69,18 @@ fn the_hvac_is_idle_in_its_deadband_and_bounded_in_heat_and_in_electrical_power(
     assert!(hot.thermal_w < 0.0, "{hot:?}");
     assert!((-hot.thermal_w / hot.electrical_w - h.cooling_cop).abs() < 1e-12);
     assert!(hot.electrical_w <= h.max_electrical_power_w);
+    // A heat pump at its electrical cap gives COP times the heat.
+    let pump = with(&[
+        CABIN,
+        HVAC,
+        "cabin.hvac.heating=heat_pump",
+        "cabin.hvac.heating_cop=2.5",
+    ]);
+    let h = &pump.cabin.hvac;
+    let mut integral_w = 0.0;
+    let cold = h.demand(-20.0, &mut integral_w, 1.0);
+    assert_eq!(cold.electrical_w, h.max_electrical_power_w);
+    assert_eq!(cold.thermal_w, 2.5 * h.max_electrical_power_w);
 }
 
 #[test]
