@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::measurement::Measurement;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use ev_plant::batch::Batch;
+use ev_plant::batch::{Batch, Kernel};
 use ev_plant::config;
 use ev_plant::cycle::Cycle;
 use ev_plant::model::{self, Caches, Inputs, State};
@@ -142,12 +142,18 @@ fn batch<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
             BatchSize::SmallInput,
         )
     });
-    for lanes in [8usize, 64] {
+    // The SIMD kernel this CPU runs, then every lane on its scalar stepper inside the batch.
+    let kernels = [(Kernel::detected(), ""), (Kernel::Scalar, "_scalar")];
+    for (lanes, (kernel, name)) in [8usize, 64]
+        .into_iter()
+        .flat_map(|lanes| kernels.map(|k| (lanes, k)))
+    {
         group.throughput(Throughput::Elements(1000 * lanes as u64));
-        group.bench_function(format!("{lanes}_lanes_1000_ticks"), |b| {
+        group.bench_function(format!("{lanes}_lanes{name}_1000_ticks"), |b| {
             b.iter_batched_ref(
                 || {
                     let mut batch = Batch::new(0.01, 1).unwrap();
+                    batch.set_kernel(kernel);
                     for _ in 0..lanes {
                         batch.add_lane(&params, None);
                     }

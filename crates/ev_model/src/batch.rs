@@ -10,11 +10,45 @@
 //! they [`Batch::finish`] (a cycle that ended). A lane whose command or grade the input policy
 //! ([`crate::inputs`]) refuses does not step that tick; the others do, and the error names the
 //! first lane refused and how many were.
+//!
+//! Lanes run in SIMD chunks: four consecutive lanes whose parameter sets [`simd::covers`] (the
+//! generic cell with no temperature effects and no thermal model, a motor without an
+//! efficiency map: the default configuration) step through one model step written over the
+//! four lanes, the same equations in the same operation order as the scalar step (see
+//! `batch/simd.rs`). Every other lane — another cell model, a thermal model, a map motor, a
+//! chunk with a lane that finished or was refused this tick, the lanes past the last full
+//! chunk — steps with its scalar [`Stepper`]. The instruction set is chosen at run time
+//! ([`Kernel`]): AVX2 where the CPU has it, the baseline instructions otherwise.
 
 use crate::inputs::{self, InputError};
 use crate::model::{Outputs, Params, Pedals};
 use crate::route::Route;
 use crate::stepper::{check_dt, Command, StepError, Stepped, Stepper};
+
+pub mod simd;
+
+use simd::{ChunkConstants, LaneConstants, LANES};
+
+/// How a batch steps its covered chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// Every lane with its scalar stepper.
+    Scalar,
+    /// The SIMD step compiled for the baseline instruction set (SSE2 on x86-64).
+    Portable,
+    /// The SIMD step compiled for AVX2 (x86-64 CPUs that have it).
+    Avx2,
+}
+
+impl Kernel {
+    /// The kernel a batch starts with, detected once per process: AVX2 where the CPU has it,
+    /// else the scalar steppers (the portable SIMD kernel measured slower than them, see
+    /// BENCHMARKS.md; it stays selectable with [`Batch::set_kernel`]).
+    pub fn detected() -> Kernel {
+        static DETECTED: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
+        *DETECTED.get_or_init(|| if avx2() { Kernel::Avx2 } else { Kernel::Scalar })
+    }
+}
 
 /// Why one lane's tick was not taken.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -70,6 +104,12 @@ pub struct Batch {
     finished: Vec<bool>,
     /// Lanes refused in the last tick.
     refused: Vec<bool>,
+    kernel: Kernel,
+    /// Chunk `k`'s constants (lanes `LANES·k ..`) when [`simd::covers`] all its lanes.
+    chunks: Vec<Option<ChunkConstants>>,
+    /// A lane was added or its parameters or stepper may have changed: `chunks` is rebuilt
+    /// before the next tick.
+    chunks_stale: bool,
 }
 
 impl Batch {
@@ -89,7 +129,42 @@ impl Batch {
             routes: Vec::new(),
             finished: Vec::new(),
             refused: Vec::new(),
+            kernel: Kernel::detected(),
+            chunks: Vec::new(),
+            chunks_stale: true,
         })
+    }
+
+    /// The kernel the batch steps its covered chunks with.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Step with `kernel` from the next tick (AVX2 only where the CPU has it, else the
+    /// portable kernel): the kernel now in use. Every kernel gives the same bits.
+    pub fn set_kernel(&mut self, kernel: Kernel) -> Kernel {
+        self.kernel = match kernel {
+            Kernel::Avx2 if !avx2() => Kernel::Portable,
+            k => k,
+        };
+        self.kernel
+    }
+
+    fn rebuild_chunks(&mut self) {
+        self.chunks = (0..self.lanes() / LANES)
+            .map(|chunk| {
+                let lanes = chunk * LANES..(chunk + 1) * LANES;
+                if !lanes.clone().all(|lane| simd::covers(self.params(lane))) {
+                    return None;
+                }
+                let constants: [LaneConstants; LANES] = std::array::from_fn(|i| {
+                    let lane = lanes.start + i;
+                    LaneConstants::new(self.params(lane), &self.steppers[lane])
+                });
+                Some(ChunkConstants::new(&constants))
+            })
+            .collect();
+        self.chunks_stale = false;
     }
 
     /// A new lane at rest under `params` (and `route`'s grade along the road): its index.
@@ -130,6 +205,7 @@ impl Batch {
         self.routes.push(route.cloned());
         self.finished.push(false);
         self.refused.push(false);
+        self.chunks_stale = true;
         self.steppers.len() - 1
     }
 
@@ -163,6 +239,7 @@ impl Batch {
 
     /// Lane `lane`'s run, to set its state (a reset, a restored snapshot).
     pub fn stepper_mut(&mut self, lane: usize) -> &mut Stepper {
+        self.chunks_stale = true;
         &mut self.steppers[lane]
     }
 
@@ -178,6 +255,7 @@ impl Batch {
         self.params.push(params.clone());
         self.lane_params[lane] = self.params.len() - 1;
         self.steppers[lane].prepare(params);
+        self.chunks_stale = true;
         Ok(())
     }
 
@@ -253,18 +331,41 @@ impl Batch {
             if self.finished[lane] {
                 continue;
             }
-            let (command, grade_rad) = (commands[lane], cycle_grades_rad[lane]);
-            if let Err(refusal) = admit(command, grade_rad) {
+            if let Err(refusal) = admit(commands[lane], cycle_grades_rad[lane]) {
                 self.refused[lane] = true;
                 refused += 1;
                 first_refused.get_or_insert((lane, refusal));
+            }
+        }
+        if self.chunks_stale {
+            self.rebuild_chunks();
+        }
+        let mut lane = 0;
+        while lane < lanes {
+            let chunk = lane / LANES;
+            let simd = self.kernel != Kernel::Scalar
+                && lane % LANES == 0
+                && self.chunks.get(chunk).is_some_and(Option::is_some)
+                && (lane..lane + LANES).all(|l| !self.finished[l] && !self.refused[l]);
+            if simd {
+                self.step_chunk(lane, commands, cycle_grades_rad, out);
+                for l in lane..lane + LANES {
+                    each(l, &out[l]);
+                }
+                lane += LANES;
                 continue;
             }
-            let params = &self.params[self.lane_params[lane]];
-            let stepped =
-                self.steppers[lane].step(params, command, grade_rad, self.routes[lane].as_ref());
-            out[lane] = stepped;
-            each(lane, &out[lane]);
+            if !self.finished[lane] && !self.refused[lane] {
+                let params = &self.params[self.lane_params[lane]];
+                out[lane] = self.steppers[lane].step(
+                    params,
+                    commands[lane],
+                    cycle_grades_rad[lane],
+                    self.routes[lane].as_ref(),
+                );
+                each(lane, &out[lane]);
+            }
+            lane += 1;
         }
         match first_refused {
             None => Ok(()),
@@ -275,6 +376,68 @@ impl Batch {
             }),
         }
     }
+}
+
+impl Batch {
+    /// One tick of the covered chunk whose first lane is `first`, every lane admitted.
+    fn step_chunk(
+        &mut self,
+        first: usize,
+        commands: &[Command],
+        cycle_grades_rad: &[f64],
+        out: &mut [Stepped],
+    ) {
+        let range = first..first + LANES;
+        let lanes: &mut [Stepper; LANES] = (&mut self.steppers[range.clone()])
+            .try_into()
+            .expect("a chunk is LANES lanes");
+        let params: [&Params; LANES] =
+            std::array::from_fn(|i| &self.params[self.lane_params[first + i]]);
+        let chunk = simd::Chunk {
+            params,
+            constants: self.chunks[first / LANES]
+                .as_ref()
+                .expect("a covered chunk"),
+            lanes,
+            commands: &commands[range.clone()],
+            cycle_grades_rad: &cycle_grades_rad[range.clone()],
+            routes: std::array::from_fn(|i| self.routes[first + i].as_ref()),
+            substeps: self.substeps,
+            out: &mut out[range],
+        };
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => {
+                // SAFETY: `kernel` is `Kernel::Avx2` only where `is_x86_feature_detected!("avx2")`
+                // said this CPU has AVX2 (`Kernel::detected`, `Batch::set_kernel`).
+                unsafe { tick_avx2(chunk) }
+            }
+            _ => tick_portable(chunk),
+        }
+    }
+}
+
+/// Does this CPU run AVX2 instructions?
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return true;
+    }
+    false
+}
+
+/// The SIMD tick for the baseline instruction set.
+#[inline(never)]
+fn tick_portable(chunk: simd::Chunk) {
+    simd::tick(chunk)
+}
+
+/// The SIMD tick compiled with AVX2 (no FMA: nothing may fuse, see `batch/simd.rs`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn tick_avx2(chunk: simd::Chunk) {
+    simd::tick(chunk)
 }
 
 /// A lane's tick under the input policy: what a front end refuses, a batch refuses.

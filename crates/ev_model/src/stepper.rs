@@ -175,31 +175,8 @@ impl Stepper {
         route: Option<&Route>,
         mut each: impl FnMut(&Outputs, &State),
     ) -> Stepped {
+        let (pedals, inputs) = self.tick_inputs(params, command, cycle_grade_rad, route);
         let c = &self.constants;
-        let pedals = match command {
-            Command::Pedals(pedals) => pedals,
-            Command::Reference { speed_mps } => driver::command(
-                &params.driver,
-                &c.pedal_scales,
-                &mut self.driver,
-                speed_mps,
-                self.state.speed_mps,
-                c.tick_dt_s,
-                c.driver_gain,
-            ),
-        };
-        let grade_rad = match route {
-            // Where the vehicle is, not when: the tick starts at this distance.
-            Some(route) => {
-                cycle_grade_rad + route.grade_rad_at(self.state.distance_m, &mut self.route_cursor)
-            }
-            None => cycle_grade_rad,
-        };
-        let inputs = Inputs {
-            accelerator: pedals.accelerator,
-            brake: pedals.brake,
-            grade_rad,
-        };
         // The first model step inlined here (the offline runner's only one), the others out
         // of line: one inlined copy of the step, straight-line for the runner.
         let mut outputs = model::step_prepared(
@@ -215,5 +192,59 @@ impl Stepper {
             each(&outputs, &self.state);
         }
         Stepped { pedals, outputs }
+    }
+
+    /// What a tick's model steps take: the pedals of `command` and the inputs with the grade
+    /// where the tick starts (the batch's lanes take them from here too).
+    #[inline(always)]
+    pub(crate) fn tick_inputs(
+        &mut self,
+        params: &Params,
+        command: Command,
+        cycle_grade_rad: f64,
+        route: Option<&Route>,
+    ) -> (Pedals, Inputs) {
+        let c = &self.constants;
+        let pedals = match command {
+            Command::Pedals(pedals) => pedals,
+            Command::Reference { speed_mps } => driver::command(
+                &params.driver,
+                &c.pedal_scales,
+                &mut self.driver,
+                speed_mps,
+                self.state.speed_mps,
+                c.tick_dt_s,
+                c.driver_gain,
+            ),
+        };
+        let inputs = Inputs {
+            accelerator: pedals.accelerator,
+            brake: pedals.brake,
+            grade_rad: self.tick_grade_rad(cycle_grade_rad, route),
+        };
+        (pedals, inputs)
+    }
+
+    /// The tick's grade: the cycle's, plus the route's where the tick starts.
+    #[inline(always)]
+    pub(crate) fn tick_grade_rad(&mut self, cycle_grade_rad: f64, route: Option<&Route>) -> f64 {
+        match route {
+            // Where the vehicle is, not when: the tick starts at this distance.
+            Some(route) => {
+                cycle_grade_rad + route.grade_rad_at(self.state.distance_m, &mut self.route_cursor)
+            }
+            None => cycle_grade_rad,
+        }
+    }
+
+    /// The driver's constants: pedal scales, tick [s] and derivative-filter gain.
+    pub(crate) fn driver_constants(&self) -> (&PedalScales, f64, f64) {
+        let c = &self.constants;
+        (&c.pedal_scales, c.tick_dt_s, c.driver_gain)
+    }
+
+    /// The model's constants at the model step, for the batch's lanes.
+    pub(crate) fn prepared(&self) -> &Prepared {
+        &self.constants.prepared
     }
 }

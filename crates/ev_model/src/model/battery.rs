@@ -57,7 +57,7 @@ pub struct BatteryParams {
 
 /// Where the cell model's denominators stop: `Q − it` and `it + 0.1·Q` never get below this
 /// fraction of Q, so the voltage stays finite at SOC 0 and 1.
-const DENOMINATOR_FLOOR: f64 = 1e-6;
+pub(crate) const DENOMINATOR_FLOOR: f64 = 1e-6;
 
 impl BatteryParams {
     /// Table 2's values: the cell without temperature effects (at the nominal ambient).
@@ -210,16 +210,16 @@ pub fn cell_current_for_power_a(
 /// cannot accumulate past ~10⁻¹³) takes the exponential afresh.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExpZoneCache {
-    it_ah: f64,
-    b_per_ah: f64,
-    value: f64,
-    steps_left: u32,
+    pub(crate) it_ah: f64,
+    pub(crate) b_per_ah: f64,
+    pub(crate) value: f64,
+    pub(crate) steps_left: u32,
 }
 
-const EXP_ZONE_REFRESH_STEPS: u32 = 1024;
+pub(crate) const EXP_ZONE_REFRESH_STEPS: u32 = 1024;
 /// Largest `|B·Δit|` the series takes: its first omitted term, x⁷/5040, is then < 10⁻²⁰
 /// (a cell at 4 A for 10 ms with the paper's B = 26.5/Ah moves x by 3·10⁻⁴).
-const EXP_ZONE_SERIES_MAX: f64 = 4e-3;
+pub(crate) const EXP_ZONE_SERIES_MAX: f64 = 4e-3;
 
 impl ExpZoneCache {
     #[inline(always)]

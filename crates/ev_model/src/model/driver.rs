@@ -34,9 +34,9 @@ pub struct Pedals {
 /// The driver's memory between steps.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DriverState {
-    previous_reference_mps: Option<f64>,
-    previous_error_mps: f64,
-    filtered_error_rate_mps2: f64,
+    pub(crate) previous_reference_mps: Option<f64>,
+    pub(crate) previous_error_mps: f64,
+    pub(crate) filtered_error_rate_mps2: f64,
 }
 
 /// The forces a full pedal produces, which scale the controller's force demand.

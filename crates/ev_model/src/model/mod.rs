@@ -154,10 +154,10 @@ pub struct Caches {
     battery_filter: GainCache,
     #[serde(default)]
     battery_thermal: GainCache,
-    exp_zone: battery::ExpZoneCache,
+    pub(crate) exp_zone: battery::ExpZoneCache,
     ecm_gains: [GainCache; 2],
-    grade: vehicle::Grade,
-    envelope_cursor: motor::TableCursor,
+    pub(crate) grade: vehicle::Grade,
+    pub(crate) envelope_cursor: motor::TableCursor,
 }
 
 /// The steepest grade the model takes, from any source (`road.grade_deg`, a cycle, a route, an
@@ -381,7 +381,7 @@ pub fn step_battery(
 
 /// Most torque reductions a battery-limited step tries before clamping the power (a map's
 /// losses are not proportional to the torque; constants need one).
-const BATTERY_LIMIT_PASSES: usize = 8;
+pub(crate) const BATTERY_LIMIT_PASSES: usize = 8;
 
 /// What [`step`] needs besides the parameters that depends only on them and `dt`: a loop with
 /// a fixed step computes it once ([`Prepared::new`]) instead of checking a cache every step.
