@@ -142,8 +142,13 @@ fn batch<M: Measurement>(c: &mut Criterion<M>, prefix: &str) {
             BatchSize::SmallInput,
         )
     });
-    // The SIMD kernel this CPU runs, then every lane on its scalar stepper inside the batch.
-    let kernels = [(Kernel::detected(), ""), (Kernel::Scalar, "_scalar")];
+    // The batch's default kernel (AVX2 where the CPU has it), the portable SIMD kernel, and
+    // every lane on its scalar stepper inside the batch.
+    let kernels = [
+        (Kernel::detected(), ""),
+        (Kernel::Portable, "_portable"),
+        (Kernel::Scalar, "_scalar"),
+    ];
     for (lanes, (kernel, name)) in [8usize, 64]
         .into_iter()
         .flat_map(|lanes| kernels.map(|k| (lanes, k)))

@@ -13,12 +13,14 @@
 //!
 //! Lanes run in SIMD chunks: four consecutive lanes whose parameter sets [`simd::covers`] (the
 //! generic cell with no temperature effects and no thermal model, a motor without an
-//! efficiency map: the default configuration) step through one model step written over the
-//! four lanes, the same equations in the same operation order as the scalar step (see
-//! `batch/simd.rs`). Every other lane — another cell model, a thermal model, a map motor, a
+//! efficiency map: the default configuration) take the driver and the model step written
+//! over the four lanes, the same equations in the same operation order as the scalar ones
+//! (`batch/simd.rs`). Every other lane — another cell model, a thermal model, a map motor, a
 //! chunk with a lane that finished or was refused this tick, the lanes past the last full
-//! chunk — steps with its scalar [`Stepper`]. The instruction set is chosen at run time
-//! ([`Kernel`]): AVX2 where the CPU has it, the baseline instructions otherwise.
+//! chunk — steps with its scalar [`Stepper`]. The kernel is chosen at run time ([`Kernel`]):
+//! the SIMD step compiled for AVX2 where the CPU has it, the scalar steppers elsewhere (the
+//! same SIMD step compiled for the baseline instructions is selectable, and no faster).
+//! Every kernel gives the same bits.
 
 use crate::inputs::{self, InputError};
 use crate::model::{Outputs, Params, Pedals};
@@ -110,6 +112,8 @@ pub struct Batch {
     /// A lane was added or its parameters or stepper may have changed: `chunks` is rebuilt
     /// before the next tick.
     chunks_stale: bool,
+    /// Lanes the last tick stepped in SIMD chunks.
+    simd_lanes: usize,
 }
 
 impl Batch {
@@ -132,6 +136,7 @@ impl Batch {
             kernel: Kernel::detected(),
             chunks: Vec::new(),
             chunks_stale: true,
+            simd_lanes: 0,
         })
     }
 
@@ -270,6 +275,12 @@ impl Batch {
         self.finished[lane]
     }
 
+    /// How many lanes the last tick stepped in SIMD chunks (the others, if any, with their
+    /// scalar steppers).
+    pub fn simd_lanes(&self) -> usize {
+        self.simd_lanes
+    }
+
     /// Did the input policy refuse lane `lane`'s last tick?
     pub fn refused(&self, lane: usize) -> bool {
         self.refused[lane]
@@ -340,6 +351,7 @@ impl Batch {
         if self.chunks_stale {
             self.rebuild_chunks();
         }
+        self.simd_lanes = 0;
         let mut lane = 0;
         while lane < lanes {
             let chunk = lane / LANES;
@@ -349,6 +361,7 @@ impl Batch {
                 && (lane..lane + LANES).all(|l| !self.finished[l] && !self.refused[l]);
             if simd {
                 self.step_chunk(lane, commands, cycle_grades_rad, out);
+                self.simd_lanes += LANES;
                 for l in lane..lane + LANES {
                     each(l, &out[l]);
                 }

@@ -2,7 +2,7 @@
 //! `Stepper` of its own takes on the same inputs, and the offline runner's summary figures
 //! come out the same from a lane as from `sim::run`.
 
-use ev_model::batch::{Batch, BatchError, LaneRefusal};
+use ev_model::batch::{Batch, BatchError, Kernel, LaneRefusal};
 use ev_model::config;
 use ev_model::cycle::{self, Cycle};
 use ev_model::inputs::InputError;
@@ -45,12 +45,25 @@ struct Lane {
 /// tick's start, a lane finishing when its cycle ends), in a batch and in scalar steppers side
 /// by side; every tick's outputs and the final runs must be the same bits. Returns the batch.
 fn drive_side_by_side(lanes: &[Lane], dt_s: f64) -> Batch {
-    let mut batch = Batch::new(dt_s, 1).unwrap();
+    drive_side_by_side_with(lanes, dt_s, 1, Kernel::detected()).0
+}
+
+/// [`drive_side_by_side`] with ticks of `substeps` model steps, under `kernel`; also the
+/// most lanes a tick stepped in SIMD chunks.
+fn drive_side_by_side_with(
+    lanes: &[Lane],
+    dt_s: f64,
+    substeps: u32,
+    kernel: Kernel,
+) -> (Batch, usize) {
+    let mut most_simd_lanes = 0;
+    let mut batch = Batch::new(dt_s, substeps).unwrap();
+    batch.set_kernel(kernel);
     let mut scalar: Vec<Stepper> = Vec::new();
     let mut clocks: Vec<CycleClock<&Cycle>> = Vec::new();
     for lane in lanes {
         batch.add_lane(&lane.params, lane.cycle.route.as_ref());
-        scalar.push(Stepper::new(&lane.params, dt_s, 1).unwrap());
+        scalar.push(Stepper::new(&lane.params, dt_s, substeps).unwrap());
         clocks.push(CycleClock::new(&lane.cycle, false));
     }
     let dt_ns = step_ns(dt_s);
@@ -77,6 +90,7 @@ fn drive_side_by_side(lanes: &[Lane], dt_s: f64) -> Batch {
             grades[lane] = samples[lane].1;
         }
         batch.step(&commands, &grades, &mut out).unwrap();
+        most_simd_lanes = most_simd_lanes.max(batch.simd_lanes());
         for lane in (0..lanes.len()).filter(|&l| !batch.finished(l)) {
             let l = &lanes[lane];
             let s = scalar[lane].step(
@@ -102,11 +116,12 @@ fn drive_side_by_side(lanes: &[Lane], dt_s: f64) -> Batch {
         assert!(same(&b.caches, &s.caches), "lane {lane}");
         assert!(same(&b.driver, &s.driver), "lane {lane}");
         assert_eq!(
-            b.state.step, steps[lane],
+            b.state.step,
+            steps[lane] * u64::from(substeps),
             "lane {lane} stopped at its cycle's end"
         );
     }
-    batch
+    (batch, most_simd_lanes)
 }
 
 /// `sim::run`'s figures of a lane's final state must be the runner's, to the bit.
@@ -354,4 +369,188 @@ fn slices_of_the_wrong_length_are_refused_before_any_lane_steps() {
     );
     assert_eq!(batch.stepper(0).state.step, 0);
     assert_eq!(batch.stepper(1).state.step, 0);
+}
+
+/// The kernels a test runs under: the scalar steppers, the portable SIMD kernel, and AVX2
+/// where this CPU has it (`set_kernel` falls back to the portable one elsewhere).
+const KERNELS: [Kernel; 3] = [Kernel::Scalar, Kernel::Portable, Kernel::Avx2];
+
+/// Lanes of every kind the SIMD step branches on: the driver launching, cruising and
+/// stopping on a cycle, a grade that changes (hill), a battery-limited pack, a regen cap that
+/// binds, an empty and a full battery, a heavier car, a road grade, and lanes the SIMD step
+/// does not cover (ECM cells, a lumped thermal model) in the second chunk. Cycles of different
+/// lengths, so lanes finish inside chunks.
+fn varied_lanes() -> Vec<Lane> {
+    let built_in = |name| Cycle::built_in(name).unwrap();
+    let lane = |overrides: &[&str], cycle| Lane {
+        params: with(overrides),
+        cycle,
+    };
+    vec![
+        lane(&[], built_in("wltc_class1")),
+        lane(&["battery.cell_r0_ohm=0.25"], built_in("us06")),
+        lane(&["brakes.max_regen_power_w=500"], hill()),
+        lane(&["battery.soc_initial=0.1301"], built_in("us06")),
+        lane(&["battery.soc_initial=1.0"], hill()),
+        lane(&["battery.model=ecm"], built_in("wltc_class1")),
+        lane(
+            &["vehicle.mass_kg=1800", "road.grade_deg=2"],
+            built_in("us06"),
+        ),
+        lane(&["battery.thermal.model=lumped"], hill()),
+        lane(&["road.grade_deg=-3"], built_in("wltc_class1")),
+        lane(&["vehicle.mass_kg=900"], hill()),
+        lane(&[], built_in("us06")),
+        lane(&["battery.cell_r0_ohm=0.25"], hill()),
+        // Past the last full chunk: a scalar lane.
+        lane(&[], hill()),
+    ]
+}
+
+#[test]
+fn every_kernel_steps_varied_lanes_as_their_own_steppers_to_the_bit() {
+    let lanes = varied_lanes();
+    for kernel in KERNELS {
+        let (batch, simd_lanes) = drive_side_by_side_with(&lanes, 0.01, 1, kernel);
+        // Chunks 0 and 2 are covered, chunk 1 (ECM, thermal) and lane 12 step as scalar lanes.
+        let covered = if kernel == Kernel::Scalar { 0 } else { 8 };
+        assert_eq!(simd_lanes, covered, "{kernel:?}");
+        for (lane, l) in lanes.iter().enumerate() {
+            assert_lane_is_the_runners(&batch, lane, &l.cycle, 0.01);
+        }
+    }
+    // The configurations did what they are there for (checked on the last batch).
+    let soc = |batch: &Batch, lane: usize| batch.stepper(lane).state.battery.soc;
+    let (batch, _) = drive_side_by_side_with(&lanes, 0.01, 1, Kernel::Portable);
+    assert!(soc(&batch, 1) < soc(&batch, 10), "the battery-limited lane");
+    assert!(
+        soc(&batch, 3) <= 0.13,
+        "the lane that starts near empty ends empty"
+    );
+}
+
+#[test]
+fn substeps_in_the_simd_step_are_the_scalar_steppers_substeps() {
+    let lanes: Vec<Lane> = varied_lanes().into_iter().take(8).collect();
+    for kernel in KERNELS {
+        let (_, simd_lanes) = drive_side_by_side_with(&lanes, 0.02, 4, kernel);
+        assert_eq!(simd_lanes, if kernel == Kernel::Scalar { 0 } else { 4 });
+    }
+}
+
+#[test]
+fn given_pedals_including_repaired_ones_step_as_the_scalar_stepper_in_every_kernel() {
+    let params: Vec<Params> = (0..8)
+        .map(|k| with(&[&format!("vehicle.mass_kg={}", 1000 + 100 * k)]))
+        .collect();
+    // Within the input policy's tolerance, both pedals pressed, at rest, full travel.
+    let pattern = [
+        (0.4, 0.0),
+        (1.0 + 0.5e-6, 0.0),
+        (0.3, 0.2),
+        (0.0, -0.5e-6),
+        (0.0, 0.05),
+        (-0.0, 0.0),
+        (1.0, 0.0),
+        (0.0, 1.0),
+    ];
+    for kernel in KERNELS {
+        let mut batch = Batch::new(0.01, 1).unwrap();
+        batch.set_kernel(kernel);
+        let mut scalar: Vec<Stepper> = Vec::new();
+        for p in &params {
+            batch.add_lane(p, None);
+            scalar.push(Stepper::new(p, 0.01, 1).unwrap());
+        }
+        let mut out = batch.at_rest();
+        for k in 0..3000 {
+            let commands: Vec<Command> = (0..8)
+                .map(|lane| {
+                    let (accelerator, brake) = pattern[(k / 150 + lane) % pattern.len()];
+                    Command::Pedals(Pedals { accelerator, brake })
+                })
+                .collect();
+            let grades: Vec<f64> = (0..8)
+                .map(|lane| 0.01 * ((k / 500 + lane) % 3) as f64)
+                .collect();
+            batch.step(&commands, &grades, &mut out).unwrap();
+            let simd = if kernel == Kernel::Scalar { 0 } else { 8 };
+            assert_eq!(batch.simd_lanes(), simd, "{kernel:?}");
+            for lane in 0..8 {
+                let s = scalar[lane].step(&params[lane], commands[lane], grades[lane], None);
+                assert_eq!(
+                    s.pedals, out[lane].pedals,
+                    "{kernel:?} lane {lane} tick {k}"
+                );
+                assert_eq!(
+                    s.outputs, out[lane].outputs,
+                    "{kernel:?} lane {lane} tick {k}"
+                );
+                assert_eq!(bits(&s.outputs), bits(&out[lane].outputs));
+            }
+        }
+        for (lane, s) in scalar.iter().enumerate() {
+            assert!(same(&batch.stepper(lane).state, &s.state), "lane {lane}");
+            assert!(same(&batch.stepper(lane).caches, &s.caches), "lane {lane}");
+        }
+    }
+}
+
+#[test]
+fn nan_in_one_lane_of_a_simd_chunk_refuses_that_lane_only() {
+    let params = with(&[]);
+    for kernel in [Kernel::Portable, Kernel::Avx2] {
+        let mut batch = Batch::new(0.01, 1).unwrap();
+        batch.set_kernel(kernel);
+        let mut scalar: Vec<Stepper> = Vec::new();
+        for _ in 0..8 {
+            batch.add_lane(&params, None);
+            scalar.push(Stepper::new(&params, 0.01, 1).unwrap());
+        }
+        let reference = |k: usize, lane: usize| Command::Reference {
+            speed_mps: 0.05 * (k + lane) as f64,
+        };
+        let mut out = batch.at_rest();
+        let grades = [0.0; 8];
+        for k in 0..300 {
+            let mut commands: Vec<Command> = (0..8).map(|lane| reference(k, lane)).collect();
+            let bad = k == 200;
+            if bad {
+                commands[5] = Command::Reference {
+                    speed_mps: f64::NAN,
+                };
+            }
+            match batch.step(&commands, &grades, &mut out) {
+                Ok(()) => assert!(!bad),
+                Err(BatchError::Refused {
+                    lane: 5,
+                    refused: 1,
+                    ..
+                }) => assert!(bad),
+                Err(other) => panic!("{other:?}"),
+            }
+            // The chunk with the refused lane steps its other lanes as scalar lanes.
+            assert_eq!(batch.simd_lanes(), if bad { 4 } else { 8 });
+            for lane in (0..8).filter(|&l| !(bad && l == 5)) {
+                let s = scalar[lane].step(&params, commands[lane], 0.0, None);
+                assert_eq!(s.outputs, out[lane].outputs, "lane {lane} tick {k}");
+            }
+            assert_eq!(batch.refused(5), bad);
+        }
+        for (lane, s) in scalar.iter().enumerate() {
+            assert!(same(&batch.stepper(lane).state, &s.state), "lane {lane}");
+            assert!(same(&batch.stepper(lane).driver, &s.driver), "lane {lane}");
+        }
+    }
+}
+
+#[test]
+fn the_kernel_in_use_is_the_one_asked_for_or_the_portable_one() {
+    let mut batch = Batch::new(0.01, 1).unwrap();
+    assert_eq!(batch.kernel(), Kernel::detected());
+    assert_eq!(batch.set_kernel(Kernel::Portable), Kernel::Portable);
+    assert_eq!(batch.set_kernel(Kernel::Scalar), Kernel::Scalar);
+    let avx2 = batch.set_kernel(Kernel::Avx2);
+    assert!(avx2 == Kernel::Avx2 || avx2 == Kernel::Portable);
+    assert_eq!(batch.kernel(), avx2);
 }

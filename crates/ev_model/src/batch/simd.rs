@@ -1,6 +1,6 @@
-//! The model step over [`LANES`] lanes at once (docs/model.md, "Stepping loop"): the scalar
-//! step's equations in the scalar step's operation order, each written as a loop over the
-//! lanes that the compiler turns into SIMD instructions. Branches become masks: both arms are
+//! The driver and the model step over [`LANES`] lanes at once (docs/model.md, "Stepping
+//! loop"): the scalar step's equations in the scalar step's operation order, each written lane
+//! by lane in straight-line code that the compiler packs into SIMD instructions. Branches become masks: both arms are
 //! computed and each lane keeps the one its scalar step would have taken. IEEE add, multiply,
 //! divide and square root round the same in a vector lane as in a scalar register, and nothing
 //! here is fused into a multiply-add, so every lane is the scalar step's bits.
