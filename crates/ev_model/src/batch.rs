@@ -362,8 +362,8 @@ impl Batch {
             if simd {
                 self.step_chunk(lane, commands, cycle_grades_rad, out);
                 self.simd_lanes += LANES;
-                for l in lane..lane + LANES {
-                    each(l, &out[l]);
+                for (l, stepped) in out.iter().enumerate().skip(lane).take(LANES) {
+                    each(l, stepped);
                 }
                 lane += LANES;
                 continue;

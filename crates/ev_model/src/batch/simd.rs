@@ -690,8 +690,11 @@ fn model_step(
     // motor's electrical power; nothing without a brake pedal.
     let braking = on;
     let mean_omega: L = each(|i| distance_m[i] * c.shaft_angle_per_m[i] * c.per_dt[i]);
-    let capped: M =
-        each(|i| braking[i] & Mask::from(!(regen_shaft_nm[i] * mean_omega[i] <= c.max_regen_w[i])));
+    // Not `>`: the scalar cap returns early on `<=` only, so a NaN power goes on to the cap.
+    let capped: M = each(|i| {
+        let within = regen_shaft_nm[i] * mean_omega[i] <= c.max_regen_w[i];
+        braking[i] & Mask::from(!within)
+    });
     if any(&capped) {
         let keep: L = each(|i| c.max_regen_w[i] / (regen_shaft_nm[i] * mean_omega[i]));
         let total_n: L = each(|i| regen_force_n[i] + friction_force_n[i]);
