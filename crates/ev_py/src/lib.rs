@@ -4,13 +4,15 @@
 //! and sweep points are the model crate's own, so results equal the CLI's bit for bit. Arrays
 //! cross the boundary as little-endian `f64` bytes (the Python half views them as NumPy
 //! arrays); summaries and sweep points as JSON text (doubles written shortest-exact). Long runs
-//! release the GIL and look for signals every [`SIGNAL_CHECK_STEPS`] steps.
+//! release the GIL and look for signals every [`SIGNAL_CHECK_INTERVAL`] of wall time.
 
+use std::ffi::c_ulong;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, PoisonError, TryLockError};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Mutex, OnceLock, PoisonError, TryLockError};
+use std::time::{Duration, Instant};
 
 use ev_calib::fitted::parameter_file;
 use ev_calib::{calibrate, FitKey, FitOptions, Problem, Trip, TripOptions};
@@ -27,7 +29,7 @@ use ev_model::study::objective::Point;
 use ev_model::study::sweep::{self, ParamsText, SweepOutput, SweepSpec};
 use ev_model::study::StudyError;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict, PyTuple};
 
@@ -46,9 +48,12 @@ create_exception!(
     "A cycle or route the model refuses: `.source`, `.line` (1-based, or None), `.reason`."
 );
 
-/// Steps between two looks for a pending signal (Ctrl-C) during a long run: ≈ 10 ms of
-/// stepping, so an interrupt is answered at once and costs nothing measurable.
-const SIGNAL_CHECK_STEPS: u64 = 1 << 16;
+/// Wall time between two looks for a pending signal (Ctrl-C) during a long run: each look is
+/// a GIL round trip, and an interrupt is answered within about one of these.
+const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(5);
+
+/// Steps between two looks at the clock (≈ 0.1 ms of stepping; a look costs ≈ 25 ns).
+const CLOCK_CHECK_STEPS: u64 = 1 << 10;
 
 /// The node whose section of a ROS 2 parameter file applies (as `ev_plant simulate` reads it).
 const NODE: &str = "vehicle_plant";
@@ -446,32 +451,80 @@ fn _restore_cycle(
     Cycle::make(py, recipe, route)
 }
 
-/// A run stopped by a signal, or refused: the Python exception to raise.
-fn run_error(e: RunError, pending: Option<PyErr>) -> PyErr {
-    match (e, pending) {
-        (_, Some(err)) => err,
-        (RunError::Stopped(steps), None) => {
-            PyKeyboardInterrupt::new_err(format!("simulate stopped after {steps} steps"))
+/// Looks for a pending signal from a thread without the GIL. Only on the main thread (the one
+/// Python runs signal handlers on: elsewhere a look finds nothing and only costs the GIL), and
+/// at most every [`SIGNAL_CHECK_INTERVAL`], so the check rate does not depend on step speed.
+struct SignalWatch {
+    main_thread: bool,
+    last: Instant,
+    /// The signal handler's exception (KeyboardInterrupt for SIGINT), once raised.
+    pending: Option<PyErr>,
+}
+
+impl SignalWatch {
+    fn new(py: Python<'_>) -> Self {
+        Self {
+            main_thread: on_main_thread(py),
+            last: Instant::now(),
+            pending: None,
         }
-        (RunError::BadStep(e), None) => step_error("dt", e),
+    }
+
+    /// Called every step with the step count: looks at the clock every
+    /// [`CLOCK_CHECK_STEPS`] steps. Inlined into the drive loop: a call on every step would
+    /// keep the loop's state out of registers.
+    #[inline(always)]
+    fn interrupted_at(&mut self, steps: u64) -> bool {
+        steps.is_multiple_of(CLOCK_CHECK_STEPS) && self.main_thread && self.interrupted()
+    }
+
+    /// Runs the signal handlers if [`SIGNAL_CHECK_INTERVAL`] has passed since the last look;
+    /// true once one raised.
+    #[cold]
+    #[inline(never)]
+    fn interrupted(&mut self) -> bool {
+        if self.pending.is_some() {
+            return true;
+        }
+        if !self.main_thread || self.last.elapsed() < SIGNAL_CHECK_INTERVAL {
+            return false;
+        }
+        self.last = Instant::now();
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            self.pending = Some(e);
+            return true;
+        }
+        false
+    }
+
+    /// The exception to raise for a call stopped after `what`: KeyboardInterrupt saying so for
+    /// SIGINT, a handler's own exception as it raised it.
+    fn error(self, py: Python<'_>, what: String) -> PyErr {
+        match self.pending {
+            Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => {
+                PyKeyboardInterrupt::new_err(what)
+            }
+            Some(e) => e,
+            None => PyKeyboardInterrupt::new_err(what),
+        }
     }
 }
 
-/// A signal check every [`SIGNAL_CHECK_STEPS`] steps, from a thread without the GIL. Inlined
-/// into the drive loop: a call on every step would keep the loop's state out of registers.
-#[inline(always)]
-fn signal_pending(steps: u64, pending: &mut Option<PyErr>) -> bool {
-    steps.is_multiple_of(SIGNAL_CHECK_STEPS) && check_signals(pending)
+/// `threading.main_thread().ident`, read when the module is imported.
+static MAIN_THREAD_IDENT: OnceLock<c_ulong> = OnceLock::new();
+
+extern "C" {
+    // CPython's stable ABI: the calling thread's `threading.get_ident()`, without running any
+    // Python code (which would run, and could swallow, a pending signal's handler).
+    fn PyThread_get_thread_ident() -> c_ulong;
 }
 
-#[cold]
-#[inline(never)]
-fn check_signals(pending: &mut Option<PyErr>) -> bool {
-    if let Err(e) = Python::attach(|py| py.check_signals()) {
-        *pending = Some(e);
-        return true;
-    }
-    false
+/// Is this the interpreter's main thread? Unknown (the module not initialised): assume so, as
+/// a look for signals from another thread is harmless.
+fn on_main_thread(_py: Python<'_>) -> bool {
+    // SAFETY: a plain C call that reads the thread id; the GIL is held (`_py`).
+    let me = unsafe { PyThread_get_thread_ident() };
+    MAIN_THREAD_IDENT.get().is_none_or(|&main| main == me)
 }
 
 /// Drive `cycle` as `ev_plant simulate` does. Returns `(summary JSON, columns as float64
@@ -497,33 +550,52 @@ fn _simulate<'py>(
         ..RunOptions::default()
     };
     let (params, cycle) = (&params.params, &cycle.cycle);
-    let (result, rows, wall_time_s, pending) = py.detach(|| {
-        let mut pending = None;
-        let started = Instant::now();
-        let mut rows = Vec::new();
-        let result = if columns {
-            let expected = (cycle.duration_s() / dt_s).ceil() * f64::from(laps);
-            rows.reserve(if until_empty { 0 } else { expected as usize });
-            sim::drive_with(params, cycle, &options, |r: &Record| {
-                rows.push(r.values());
-                if signal_pending(r.state.step, &mut pending) {
-                    ControlFlow::Break(())
-                } else {
-                    ControlFlow::Continue(())
+    let mut watch = SignalWatch::new(py);
+    let (result, rows, wall_time_s) = py
+        .detach(|| {
+            let started = Instant::now();
+            let mut rows = Vec::new();
+            let result = if columns {
+                let expected = (cycle.duration_s() / dt_s).ceil() * f64::from(laps);
+                // A run too long to keep every step of raises MemoryError, not an abort.
+                if rows
+                    .try_reserve(if until_empty { 0 } else { expected as usize })
+                    .is_err()
+                {
+                    return Err(expected);
                 }
-            })
-        } else {
-            sim::drive_with(params, cycle, &options, |r: &Record| {
-                if signal_pending(r.state.step, &mut pending) {
-                    ControlFlow::Break(())
-                } else {
-                    ControlFlow::Continue(())
-                }
-            })
-        };
-        (result, rows, started.elapsed().as_secs_f64(), pending)
-    });
-    let drive = result.map_err(|e| run_error(e, pending))?;
+                sim::drive_with(params, cycle, &options, |r: &Record| {
+                    rows.push(r.values());
+                    if watch.interrupted_at(r.state.step) {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+            } else {
+                sim::drive_with(params, cycle, &options, |r: &Record| {
+                    if watch.interrupted_at(r.state.step) {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+            };
+            Ok((result, rows, started.elapsed().as_secs_f64()))
+        })
+        .map_err(|steps| {
+            PyMemoryError::new_err(format!(
+                "simulate: {steps} steps of {} columns do not fit in memory; columns=False keeps \
+             only the summary",
+                STEP_COLUMNS.len()
+            ))
+        })?;
+    let drive = result.map_err(|e| match e {
+        RunError::Stopped(steps) => {
+            watch.error(py, format!("simulate stopped after {steps} steps"))
+        }
+        RunError::BadStep(e) => step_error("dt", e),
+    })?;
     let mut summary = drive.summary(params, cycle);
     summary.wall_time_s = wall_time_s;
     let bytes = if columns {
@@ -878,7 +950,7 @@ impl Plant {
     /// makes the bytes and wraps the result: the limited API of CPython 3.10 has no buffer
     /// protocol, and bytes keep every access bounds-checked. Every input is checked before the
     /// first step (a bad one changes nothing). A signal (Ctrl-C) is looked for every
-    /// [`SIGNAL_CHECK_STEPS`] steps: it raises, and the plant is rolled back to where the call
+    /// [`SIGNAL_CHECK_INTERVAL`]: it raises, and the plant is rolled back to where the call
     /// found it.
     #[pyo3(signature = (accelerator, brake, grade, columns))]
     fn _step_many<'py>(
@@ -903,14 +975,14 @@ impl Plant {
         }
         PyByteArray::new_with(py, columns.len() * n * 8, |out| {
             // The bytearray is not yet visible to Python: no other thread can reach it.
+            let mut watch = SignalWatch::new(py);
             let interrupted = py.detach(|| {
                 let mut core = self.core.lock().unwrap_or_else(PoisonError::into_inner);
                 let before = (core.stepper.state.clone(), core.stepper.caches);
-                let mut pending = None;
                 for k in 0..n {
-                    if k > 0 && signal_pending(k as u64, &mut pending) {
+                    if k > 0 && watch.interrupted_at(k as u64) {
                         (core.stepper.state, core.stepper.caches) = before;
-                        return pending.map(|e| (k, e));
+                        return Some(k);
                     }
                     let g = grade.map_or(0.0, |g| value(g, k));
                     let row = core.advance(value(accelerator, k), value(brake, k), g);
@@ -923,18 +995,13 @@ impl Plant {
             });
             match interrupted {
                 None => Ok(()),
-                Some((k, e)) => {
-                    let note = format!(
+                Some(k) => Err(watch.error(
+                    py,
+                    format!(
                         "step_many interrupted after {k} of {n} steps; the plant is rolled back \
                          to where the call found it"
-                    );
-                    // The signal's own exception (KeyboardInterrupt), with what happened.
-                    if e.is_instance_of::<PyKeyboardInterrupt>(py) {
-                        Err(PyKeyboardInterrupt::new_err(note))
-                    } else {
-                        Err(e)
-                    }
-                }
+                    ),
+                )),
             }
         })
     }
@@ -1009,13 +1076,15 @@ pub struct SweepJob {
 }
 
 impl SweepJob {
-    fn evaluate(&self, index: usize) -> Point {
-        sweep::evaluate_point(
+    /// Point `index`, or None once `stop` answers true (asked every few hundred steps).
+    fn evaluate_until(&self, index: usize, stop: impl FnMut() -> bool) -> Option<Point> {
+        sweep::evaluate_point_until(
             &self.spec,
             &self.base_tree,
             &self.source,
             &self.cycle.cycle,
             index,
+            stop,
         )
     }
 
@@ -1081,6 +1150,7 @@ impl SweepJob {
     }
 
     /// The points at `indices`, evaluated in this thread (GIL released), as a JSON list.
+    /// Ctrl-C raises KeyboardInterrupt within about [`SIGNAL_CHECK_INTERVAL`].
     fn evaluate_json(&self, py: Python<'_>, indices: Vec<usize>) -> PyResult<String> {
         if let Some(&i) = indices.iter().find(|&&i| i >= self.spec.grid_points) {
             return Err(value_error(format!(
@@ -1088,43 +1158,85 @@ impl SweepJob {
                 self.spec.grid_points
             )));
         }
-        let points: Vec<Point> = py.detach(|| indices.iter().map(|&i| self.evaluate(i)).collect());
-        json_text(&points)
+        let mut watch = SignalWatch::new(py);
+        let points: Option<Vec<Point>> = py.detach(|| {
+            indices
+                .iter()
+                .map(|&i| self.evaluate_until(i, || watch.interrupted()))
+                .collect()
+        });
+        match points {
+            Some(points) => json_text(&points),
+            None => Err(watch.error(
+                py,
+                format!("sweep interrupted in a chunk of {} points", indices.len()),
+            )),
+        }
     }
 
-    /// Every point on `workers` threads (GIL released); `(sweep JSON, table text)`.
+    /// Every point on `workers` threads (GIL released); `(sweep JSON, table text)`. The calling
+    /// thread waits for the workers' points and, on the main thread, answers Ctrl-C within
+    /// about [`SIGNAL_CHECK_INTERVAL`]: it stops every worker (each point looks for the stop
+    /// every few hundred steps), joins them, and raises KeyboardInterrupt.
     fn run(&self, py: Python<'_>, workers: usize) -> PyResult<(String, String)> {
         let n = self.spec.grid_points;
         let workers = workers.clamp(1, n.max(1));
-        let points = py.detach(|| {
+        let mut watch = SignalWatch::new(py);
+        let (slots, done) = py.detach(|| {
             let next = AtomicUsize::new(0);
+            let stop = AtomicBool::new(false);
             let mut slots: Vec<Option<Point>> = vec![None; n];
+            let mut done = 0;
             std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..workers)
-                    .map(|_| {
-                        scope.spawn(|| {
-                            let mut done = Vec::new();
-                            loop {
-                                let i = next.fetch_add(1, Ordering::Relaxed);
-                                if i >= n {
-                                    break done;
+                let (sender, points) = mpsc::channel::<(usize, Point)>();
+                for _ in 0..workers {
+                    let sender = sender.clone();
+                    let (next, stop) = (&next, &stop);
+                    scope.spawn(move || loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= n || stop.load(Ordering::Relaxed) {
+                            break;
+                        }
+                        match self.evaluate_until(i, || stop.load(Ordering::Relaxed)) {
+                            // A closed channel: the caller stopped waiting.
+                            Some(p) => {
+                                if sender.send((i, p)).is_err() {
+                                    break;
                                 }
-                                done.push((i, self.evaluate(i)));
                             }
-                        })
-                    })
-                    .collect();
-                for handle in handles {
-                    for (i, p) in handle.join().expect("a sweep worker panicked") {
-                        slots[i] = Some(p);
+                            None => break,
+                        }
+                    });
+                }
+                drop(sender);
+                while done < n {
+                    match points.recv_timeout(SIGNAL_CHECK_INTERVAL) {
+                        Ok((i, p)) => {
+                            slots[i] = Some(p);
+                            done += 1;
+                        }
+                        Err(RecvTimeoutError::Timeout) => {}
+                        // Every worker ended: a panicking one (the scope re-raises it).
+                        Err(RecvTimeoutError::Disconnected) => break,
+                    }
+                    if watch.interrupted() {
+                        stop.store(true, Ordering::Relaxed);
+                        break;
                     }
                 }
             });
-            slots
-                .into_iter()
-                .map(|p| p.expect("every point evaluated"))
-                .collect::<Vec<_>>()
+            (slots, done)
         });
+        if done < n {
+            return Err(watch.error(
+                py,
+                format!("sweep interrupted after {done} of {n} points; every worker stopped"),
+            ));
+        }
+        let points = slots
+            .into_iter()
+            .map(|p| p.expect("every point evaluated"))
+            .collect();
         self.output(points)
     }
 
@@ -1284,6 +1396,12 @@ impl Calibration {
 #[pymodule]
 fn _model(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    let main: c_ulong = py
+        .import("threading")?
+        .call_method0("main_thread")?
+        .getattr("ident")?
+        .extract()?;
+    let _ = MAIN_THREAD_IDENT.set(main);
     m.add("ParameterError", py.get_type::<ParameterError>())?;
     m.add("CycleFileError", py.get_type::<CycleFileError>())?;
     m.add("MAX_DT_S", sim::MAX_DT_S)?;

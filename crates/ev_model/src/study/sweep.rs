@@ -7,6 +7,7 @@
 //! Orchestration only: the physics is the model's, the parameters are `config`'s. Every point
 //! is an independent, deterministic run, so parallelism and sharding change nothing.
 
+use std::ops::ControlFlow;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -87,6 +88,23 @@ pub fn evaluate_point(
     cycle: &Cycle,
     index: usize,
 ) -> Point {
+    evaluate_point_until(spec, base_tree, source, cycle, index, || false)
+        .expect("a point nothing stops runs to its end")
+}
+
+/// Steps between two calls of [`evaluate_point_until`]'s `stop`.
+pub const STOP_CHECK_STEPS: u64 = 1024;
+
+/// [`evaluate_point`] that gives up (`None`) once `stop` answers true; `stop` is asked every
+/// [`STOP_CHECK_STEPS`] steps of the drive (a caller answering Ctrl-C cancels a long point).
+pub fn evaluate_point_until(
+    spec: &SweepSpec,
+    base_tree: &Yaml,
+    source: &str,
+    cycle: &Cycle,
+    index: usize,
+    mut stop: impl FnMut() -> bool,
+) -> Option<Point> {
     let values = spec.grid.point(index);
     let mut point = Point::new();
     point.insert("index".into(), Json::from(index));
@@ -116,10 +134,22 @@ pub fn evaluate_point(
                 until_empty: spec.until_empty,
                 ..RunOptions::default()
             };
-            sim::run(&params, cycle, &options, |_| {}).map_err(|e| e.to_string())
+            let observer = |r: &sim::Record| {
+                if r.state.step % STOP_CHECK_STEPS == 0 && stop() {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            };
+            match sim::drive_with(&params, cycle, &options, observer) {
+                Ok(drive) => Ok(Some(drive.summary(&params, cycle))),
+                Err(sim::RunError::Stopped(_)) => Ok(None),
+                Err(e) => Err(e.to_string()),
+            }
         });
     match result {
-        Ok(summary) => {
+        Ok(None) => return None,
+        Ok(Some(summary)) => {
             let bound = bound_by(&summary);
             let Json::Object(fields) = serde_json::to_value(&summary).expect("summary serializes")
             else {
@@ -137,7 +167,7 @@ pub fn evaluate_point(
             point.insert("error".into(), Json::from(reason));
         }
     }
-    point
+    Some(point)
 }
 
 /// The parameter file a sweep starts from, as text.
@@ -496,4 +526,29 @@ pub fn to_table(output: &SweepOutput) -> String {
         text.push('\n');
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_stopped_mid_drive_is_none_and_one_never_stopped_is_evaluate_point() {
+        let sets = ["vehicle.gear_ratio=6:8:2".to_string()];
+        let (spec, tree, source) =
+            SweepSpec::prepare(None, &sets, "wltc_class1", 0.01, false, None).unwrap();
+        let cycle = Cycle::load("wltc_class1").unwrap();
+        let mut asked = 0u32;
+        let stopped = evaluate_point_until(&spec, &tree, &source, &cycle, 1, || {
+            asked += 1;
+            asked == 3
+        });
+        // Asked every 1024 steps: stopped at the third ask, long before the 1611 s cycle ends.
+        assert!(stopped.is_none());
+        assert_eq!(asked, 3);
+        let whole = evaluate_point_until(&spec, &tree, &source, &cycle, 1, || false).unwrap();
+        assert_eq!(whole, evaluate_point(&spec, &tree, &source, &cycle, 1));
+        assert_eq!(whole["vehicle.gear_ratio"], Json::from(8.0));
+        assert_eq!(whole["steps"], Json::from(161_100));
+    }
 }

@@ -406,7 +406,8 @@ def simulate(
     ``dt`` is the step [s]; ``until_empty`` repeats the cycle until ``battery.soc_min``;
     ``laps`` drives it several times back to back; ``columns=False`` keeps only the summary
     (the drive then stores nothing per step). The GIL is released while driving; Ctrl-C raises
-    ``KeyboardInterrupt`` within about 10 ms.
+    ``KeyboardInterrupt`` within about 10 ms. A run whose columns would not fit in memory
+    raises ``MemoryError`` before the first step.
     """
     params = params if params is not None else Params()
     summary, data, steps = _model._simulate(
@@ -662,7 +663,8 @@ def sweep(
     ``objective``: ``"min|max KEY [subject to KEY OP NUMBER [and …]]"``.
 
     Without ``executor`` the points run on ``workers`` native threads (default: one per core),
-    the GIL released. With any ``concurrent.futures.Executor`` (a ``ProcessPoolExecutor``, a
+    the GIL released; Ctrl-C stops and joins them and raises ``KeyboardInterrupt`` within about
+    10 ms. With any ``concurrent.futures.Executor`` (a ``ProcessPoolExecutor``, a
     Dask ``distributed.Client.get_executor()``, …) chunks of points are submitted to it; the
     sweep job pickles, so workers may be other processes or machines with ``ev_plant``
     installed.
