@@ -9,6 +9,8 @@
 //! - [`autoware`]: the adapter that puts the plant under an Autoware graph, with its kinematic
 //!   lateral model and the pedal maps.
 //! - [`trace`]: a run as time series; [`plot`] and [`report`] turn it into figures and a page.
+//! - [`fuzzing`]: the fuzz targets' entry points for measured logs, bags and Autoware parameter
+//!   files.
 //! - [`error`]: how errors are reported (typed per area; `anyhow` only in the binaries).
 
 pub mod autoware;
@@ -16,6 +18,7 @@ pub mod bag;
 pub mod compare;
 pub mod error;
 pub mod fastsim;
+pub mod fuzzing;
 pub mod label;
 pub mod nodes;
 pub mod plot;

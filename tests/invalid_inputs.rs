@@ -90,3 +90,54 @@ fn fuzz_entry_points_accept_the_whole_corpus_without_panicking() {
     }
     assert!(seen > 40, "{seen} files");
 }
+
+/// The seeds of the fuzz targets above the model crate (fuzz/seeds/TARGET/, and a cargo fuzz
+/// run's corpus in fuzz/corpus/TARGET/ when there is one) with their entry points.
+const SEEDED_TARGETS: [(&str, fn(&[u8]) -> bool); 3] = [
+    ("measured_log", ev_plant::fuzzing::measured_log),
+    ("battery_bag", ev_plant::fuzzing::battery_bag),
+    ("autoware_params", ev_plant::fuzzing::autoware_params),
+];
+
+fn files_in(dir: &str) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut files: Vec<PathBuf> = entries
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_calibrate_and_autoware_fuzz_targets_take_their_seeds_and_every_other_input() {
+    let mut seeds = Vec::new();
+    for (target, _) in SEEDED_TARGETS {
+        let own = files_in(&format!("fuzz/seeds/{target}"));
+        assert!(own.len() >= 2, "fuzz/seeds/{target}: {} seeds", own.len());
+        seeds.extend(own);
+        seeds.extend(files_in(&format!("fuzz/corpus/{target}")));
+    }
+    // Every input through every target (a bag's bytes as a log, a log as a parameter file…):
+    // none may panic, and each target accepts its own `ok_` seeds, so they stay useful.
+    for path in &seeds {
+        let data = std::fs::read(path).unwrap();
+        for (target, entry) in SEEDED_TARGETS {
+            let accepted = entry(&data);
+            let own_ok = path.starts_with(format!("fuzz/seeds/{target}"))
+                && path
+                    .file_name()
+                    .unwrap()
+                    .to_str()
+                    .unwrap()
+                    .starts_with("ok_");
+            assert!(
+                accepted || !own_ok,
+                "{target} refuses its seed {}",
+                path.display()
+            );
+        }
+    }
+}

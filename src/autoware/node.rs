@@ -474,6 +474,37 @@ fn steering(p: &AutowareParams, model: VehicleModel) -> SteeringParams {
     }
 }
 
+/// The adapter's parameters from parameter files and overrides (`--ros-args --params-file`,
+/// `-p`), as the node `/autoware_interface` resolves them at start, without DDS.
+pub fn resolve_parameters(
+    sources: &[crate::ros::args::ParamSource],
+) -> Result<crate::ros::params::ParamHandle, crate::config::ConfigError> {
+    crate::ros::params::ParamHandle::resolve(
+        AutowareParams::table(),
+        true,
+        &crate::nodes::parameter_names(),
+        sources,
+        "/autoware_interface",
+    )
+}
+
+/// What the adapter derives from resolved parameters before it opens any topic: the vehicle
+/// model type, its tuning and steering, the feed-forward pedal maps. A parameter set the adapter
+/// refuses at start is refused here with the same error.
+pub fn startup_configuration(
+    params: &crate::ros::params::ParamHandle,
+) -> Result<(Tuning, SteeringParams, PedalMaps), AdapterError> {
+    let own: AutowareParams = params.node();
+    let vehicle_model = VehicleModel::parse(&own.vehicle_model_type)?;
+    let model = params.model();
+    let maps = PedalMaps::compute(&model, model.battery.soc_initial, None)?;
+    Ok((
+        tuning(&own, vehicle_model),
+        steering(&own, vehicle_model),
+        maps,
+    ))
+}
+
 pub async fn run(mut node: RosNode) -> Result<(), AdapterError> {
     let params = node.params.clone();
     let mut own: AutowareParams = params.node();
@@ -875,13 +906,7 @@ mod tests {
     }
 
     fn resolve(sources: &[ParamSource]) -> Result<ParamHandle, crate::config::ConfigError> {
-        ParamHandle::resolve(
-            AutowareParams::table(),
-            true,
-            &crate::nodes::parameter_names(),
-            sources,
-            "/autoware_interface",
-        )
+        resolve_parameters(sources)
     }
 
     fn simulator_file() -> ParamSource {
