@@ -12,8 +12,17 @@ export RUSTC_BOOTSTRAP=1
 for target in $(cargo fuzz list); do
     mkdir -p "fuzz/corpus/$target"
     echo "[fuzz] $target for $SECONDS_EACH s"
-    cargo fuzz run "$target" "fuzz/corpus/$target" tests/invalid/params tests/invalid/cycles params cycles -- \
-        -max_total_time="$SECONDS_EACH" -max_len=8192 -timeout=5 2>&1 | grep -E '^(#[0-9]+[[:space:]]+DONE|Done [0-9]+ runs|INFO: .*corpus|==|SUMMARY|artifact)' || true
+    # The model's loaders start from the repository's files; the targets above it from their
+    # seeds (fuzz/seeds/TARGET: a bag's seed is tens of kB, hence its longer inputs).
+    if [[ -d "fuzz/seeds/$target" ]]; then
+        seeds=("fuzz/seeds/$target")
+    else
+        seeds=(tests/invalid/params tests/invalid/cycles params cycles)
+    fi
+    max_len=8192
+    [[ "$target" == battery_bag ]] && max_len=65536
+    cargo fuzz run "$target" "fuzz/corpus/$target" "${seeds[@]}" -- \
+        -max_total_time="$SECONDS_EACH" -max_len="$max_len" -timeout=5 2>&1 | grep -E '^(#[0-9]+[[:space:]]+DONE|Done [0-9]+ runs|INFO: .*corpus|==|SUMMARY|artifact)' || true
     if compgen -G "fuzz/artifacts/$target/*" >/dev/null; then
         echo "[fuzz] $target: crashes in fuzz/artifacts/$target" >&2
         exit 1

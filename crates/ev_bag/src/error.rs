@@ -29,6 +29,20 @@ pub enum BagError {
         #[source]
         source: mcap::McapError,
     },
+    /// A chunk whose header declares more uncompressed bytes than a reader here allocates.
+    #[error("{}: a chunk declares {uncompressed_bytes} bytes uncompressed, more than the {limit_bytes} a chunk may hold", path.display())]
+    ChunkTooLarge {
+        path: PathBuf,
+        uncompressed_bytes: u64,
+        limit_bytes: u64,
+    },
+    /// A record inside a chunk whose declared length runs past the chunk's end.
+    #[error("{}: a record in a chunk declares {length_bytes} bytes, the chunk has {room_bytes} left", path.display())]
+    ChunkRecord {
+        path: PathBuf,
+        length_bytes: u64,
+        room_bytes: u64,
+    },
     /// A `metadata.yaml` that cannot be read or parsed.
     #[error("{}", path.display())]
     Metadata {

@@ -31,6 +31,54 @@ impl StoredMessage<'_> {
     }
 }
 
+/// The most uncompressed bytes a chunk may declare: the reader allocates a chunk's declared
+/// size before decompressing it, and a damaged header may declare exabytes (writers' chunks are
+/// a few MiB: rosbag2's default is 768 KiB).
+pub const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// Refuse, before the MCAP reader sees them, the damaged chunks it would answer by allocating
+/// what they declare (and aborting): a chunk declaring more than [`MAX_CHUNK_BYTES`]
+/// uncompressed, and a record inside a chunk whose length runs past the chunk's end. Chunks
+/// that do not decompress are left to the reader, which reports them.
+fn check_chunks(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
+    for record in mcap::read::LinearReader::new(bytes).map_err(BagError::mcap(path))? {
+        let mcap::records::Record::Chunk { header, data } = record.map_err(BagError::mcap(path))?
+        else {
+            continue;
+        };
+        if header.uncompressed_size > MAX_CHUNK_BYTES {
+            return Err(BagError::ChunkTooLarge {
+                path: path.to_path_buf(),
+                uncompressed_bytes: header.uncompressed_size,
+                limit_bytes: MAX_CHUNK_BYTES,
+            });
+        }
+        let inner = match header.compression.as_str() {
+            "" => data.into_owned(),
+            "zstd" => match zstd::bulk::decompress(&data, header.uncompressed_size as usize) {
+                Ok(inner) => inner,
+                Err(_) => continue,
+            },
+            _ => continue,
+        };
+        // Records: opcode, u64 length, body.
+        let mut at = 0usize;
+        while let Some(length) = inner.get(at + 1..at + 9) {
+            let length_bytes = u64::from_le_bytes(length.try_into().expect("8 bytes"));
+            let room_bytes = (inner.len() - at - 9) as u64;
+            if length_bytes > room_bytes {
+                return Err(BagError::ChunkRecord {
+                    path: path.to_path_buf(),
+                    length_bytes,
+                    room_bytes,
+                });
+            }
+            at += 9 + length_bytes as usize;
+        }
+    }
+    Ok(())
+}
+
 /// Call `visit` with every message of one MCAP file; the file must be complete (footer and end
 /// magic), as rosbags and ros2 bag require.
 pub fn visit_file(
@@ -38,6 +86,7 @@ pub fn visit_file(
     visit: &mut dyn FnMut(StoredMessage) -> Result<(), VisitError>,
 ) -> Result<(), BagError> {
     let bytes = std::fs::read(path).map_err(BagError::io(path, "cannot read"))?;
+    check_chunks(path, &bytes)?;
     for message in mcap::MessageStream::new(&bytes).map_err(BagError::mcap(path))? {
         let message = message.map_err(BagError::mcap(path))?;
         let type_name = message

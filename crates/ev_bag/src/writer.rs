@@ -412,6 +412,38 @@ mod tests {
     }
 
     #[test]
+    fn a_chunk_declaring_exabytes_uncompressed_is_refused_before_any_allocation() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        let mut writer = BagWriter::create(&dir, WriterOptions::default()).unwrap();
+        fill(&mut writer, 50);
+        writer.finish().unwrap();
+        let path = dir.join("run_0.mcap");
+        let mut bytes = std::fs::read(&path).unwrap();
+        // Walk the records (after the 8-byte magic: opcode, u64 length, body) to the first
+        // chunk (opcode 0x06); its body starts with two u64 times, then uncompressed_size.
+        let mut at = 8;
+        while bytes[at] != 0x06 {
+            at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        }
+        let size_at = at + 9 + 16;
+        let declared = u64::from_le_bytes(bytes[size_at..size_at + 8].try_into().unwrap());
+        assert!(declared > 0 && declared <= crate::reader::MAX_CHUNK_BYTES);
+        // The size a fuzzed bag declared: reading it allocated 9.1 EB and aborted.
+        bytes[size_at..size_at + 8].copy_from_slice(&9_114_511_980_289_483_056u64.to_le_bytes());
+        std::fs::write(&path, bytes).unwrap();
+        let err = Bag::open(&dir).unwrap().visit(&mut |_| Ok(())).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "{}: a chunk declares 9114511980289483056 bytes uncompressed, more than the \
+                 1073741824 a chunk may hold",
+                path.display()
+            )
+        );
+    }
+
+    #[test]
     fn splits_list_every_file_and_read_back_every_message() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("run");
