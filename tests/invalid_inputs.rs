@@ -93,7 +93,9 @@ fn fuzz_entry_points_accept_the_whole_corpus_without_panicking() {
 
 /// The seeds of the fuzz targets above the model crate (fuzz/seeds/TARGET/, and a cargo fuzz
 /// run's corpus in fuzz/corpus/TARGET/ when there is one) with their entry points.
-const SEEDED_TARGETS: [(&str, fn(&[u8]) -> bool); 3] = [
+type FuzzEntry = fn(&[u8]) -> bool;
+
+const SEEDED_TARGETS: [(&str, FuzzEntry); 3] = [
     ("measured_log", ev_plant::fuzzing::measured_log),
     ("battery_bag", ev_plant::fuzzing::battery_bag),
     ("autoware_params", ev_plant::fuzzing::autoware_params),
