@@ -323,8 +323,10 @@ def test_params_cycles_and_results_cross_a_dask_local_cluster_of_processes():
 def test_params_cycles_and_results_cross_ray_workers():
     ray = pytest.importorskip("ray", reason="Ray is not installed (scripts/requirements-py.txt leaves it out: a large wheel)")
     params, cycle, run, _, plant, _ = round_trip_values()
+    # The workers import this module for `simulate_remote`, as a Dask worker does.
+    here = os.path.dirname(os.path.abspath(__file__))
     ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
-             configure_logging=False)
+             configure_logging=False, runtime_env={"env_vars": {"PYTHONPATH": here}})
     try:
         remote = ray.remote(simulate_remote)
         answers = ray.get([remote.remote(params, cycle) for _ in range(2)], timeout=120)
