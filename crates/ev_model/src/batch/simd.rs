@@ -9,12 +9,13 @@
 //! the motor's torque-table lookup (each lane's own cursor), the grade's `sin_cos` when a lane's
 //! grade changed, and `exp` on the lanes whose carried `exp(−B·it)` refreshes.
 //!
-//! Covered: the generic cell with no temperature effects and no thermal model, a motor with
-//! constant efficiencies (no efficiency map). [`covers`] says which parameter sets; the batch
+//! Covered: the generic cell with no temperature effects, no thermal model and no derating, a
+//! motor with constant efficiencies (no efficiency map), no cabin or pack conditioning. [`covers`] says which parameter sets; the batch
 //! steps every other lane with the scalar stepper.
 
 use crate::model::battery::{DENOMINATOR_FLOOR, EXP_ZONE_REFRESH_STEPS, EXP_ZONE_SERIES_MAX};
 use crate::model::brakes::REGEN_MIN_MOTOR_SPEED_RADPS;
+use crate::model::thermal::DeratingModel;
 use crate::model::vehicle::GRAVITY_MPS2;
 use crate::model::{
     transmission, BatteryModel, BatteryStep, BrakeSplit, Inputs, Limits, MapKind, Outputs, Params,
@@ -101,6 +102,8 @@ pub fn covers(params: &Params) -> bool {
     b.model == BatteryModel::Generic
         && b.arrhenius().is_none()
         && b.thermal.model == ThermalModel::None
+        && b.derating.model == DeratingModel::None
+        && !params.climate_on()
         && params.motor.efficiency_map.kind == MapKind::None
 }
 
@@ -885,6 +888,8 @@ impl ChunkOutputs {
                     ohmic_loss_w: self.ohmic_loss_w[i],
                 },
                 soc: self.soc[i],
+                // No climate control in a covered lane (see `covers`).
+                hvac_power_w: 0.0,
                 limits: Limits {
                     regen_power: self.regen_power[i].on(),
                     battery_power: self.battery_power[i].on(),
