@@ -395,3 +395,195 @@ fn plots_are_pngs_one_per_figure() {
         );
     }
 }
+
+/// A 4-point gear sweep at dt 0.05 on the short cycle, checked against `check`, `extra` args.
+fn checked_sweep(dir: &Path, check: &str, extra: &[&str]) -> (Output, Value) {
+    let cycle = short_cycle(dir);
+    let json = dir.join("checked.json");
+    let mut args = vec![
+        "--set",
+        "vehicle.gear_ratio=6:9:1",
+        "--dt-check",
+        check,
+        "--json",
+        json.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = sweep_on(&cycle, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (o, read_json(&json))
+}
+
+/// `ev_plant simulate --json` of the short cycle at `dt` with gear ratio 9.
+fn simulate_gear_9(dir: &Path, dt: &str) -> Value {
+    let json = dir.join(format!("sim_{dt}.json"));
+    let o = ev_plant(&[
+        "simulate",
+        "--cycle",
+        short_cycle(dir).to_str().unwrap(),
+        "--dt",
+        dt,
+        "--set",
+        "vehicle.gear_ratio=9",
+        "--json",
+        json.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    read_json(&json)
+}
+
+#[test]
+fn the_dt_check_difference_is_that_of_two_simulate_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (o, json) = checked_sweep(dir.path(), "0.01:2", &[]);
+    let check = &json["dt_check"];
+    // Two samples spread over four points: the first and the last.
+    assert_eq!(check["points"], serde_json::json!([0, 3]));
+    assert_eq!(check["dt_s"], serde_json::json!(0.05));
+    assert_eq!(check["fine_dt_s"], serde_json::json!(0.01));
+    let (coarse, fine) = (
+        simulate_gear_9(dir.path(), "0.05"),
+        simulate_gear_9(dir.path(), "0.01"),
+    );
+    let sample = &check["samples"][1];
+    assert_eq!(sample["index"], serde_json::json!(3));
+    for value in sample["values"].as_array().unwrap() {
+        let metric = value[0].as_str().unwrap();
+        assert_eq!(value[1], coarse[metric], "{metric} at dt 0.05");
+        assert_eq!(value[2], fine[metric], "{metric} at dt 0.01");
+    }
+    let (c, f) = (
+        coarse["wh_per_km"].as_f64().unwrap(),
+        fine["wh_per_km"].as_f64().unwrap(),
+    );
+    let wh = check["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["metric"] == "wh_per_km")
+        .unwrap();
+    let first = &check["samples"][0]["values"][0];
+    let first_rel = (first[1].as_f64().unwrap() - first[2].as_f64().unwrap()).abs()
+        / first[2].as_f64().unwrap().abs();
+    let rel = (c - f).abs() / f.abs();
+    assert!(rel > 0.0, "the steps give the same Wh/km");
+    assert_eq!(wh["max_rel"].as_f64().unwrap(), rel.max(first_rel));
+    assert_eq!(wh["mean_rel"].as_f64().unwrap(), (rel + first_rel) / 2.0);
+    assert!(stdout(&o).contains("dt check: dt 0.05 s against 0.01 s on 2 points (indices 0, 3)"));
+    assert!(check["warning"].is_null() && check["exceeded"].is_null());
+}
+
+/// The largest relative difference of any metric the check reports.
+fn max_difference(check: &Value) -> f64 {
+    check["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["max_rel"].as_f64().unwrap())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_dt_tolerance_warns_only_when_the_difference_is_above_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, json) = checked_sweep(dir.path(), "0.01:2", &[]);
+    let measured = max_difference(&json["dt_check"]);
+    let tight = format!("{}", measured / 2.0);
+    let (o, json) = checked_sweep(dir.path(), "0.01:2", &["--dt-tolerance", &tight, "-q"]);
+    let check = &json["dt_check"];
+    assert_eq!(check["exceeded"], Value::Bool(true));
+    let warning = check["warning"].as_str().unwrap();
+    assert!(stderr(&o).contains(warning), "{}", stderr(&o));
+    let worst = check["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["max_rel"].as_f64().unwrap() == measured)
+        .unwrap();
+    let names = format!(
+        "{} at point {} (vehicle.gear_ratio = ",
+        worst["metric"].as_str().unwrap(),
+        worst["worst_index"]
+    );
+    assert!(warning.starts_with("warning: dt 0.05 s is outside --dt-tolerance"));
+    assert!(warning.contains(&names), "{warning}");
+
+    let loose = format!("{}", measured * 2.0);
+    let (o, json) = checked_sweep(dir.path(), "0.01:2", &["--dt-tolerance", &loose]);
+    assert_eq!(json["dt_check"]["exceeded"], Value::Bool(false));
+    assert!(json["dt_check"]["warning"].is_null());
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_bad_dt_check_is_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let cycle = short_cycle(dir.path());
+    let refused = |args: &[&str], says: &str| {
+        let mut all = vec!["--set", "vehicle.gear_ratio=6:9:1"];
+        all.extend_from_slice(args);
+        let o = sweep_on(&cycle, &all);
+        assert!(!o.status.success(), "{args:?} ran");
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    };
+    refused(
+        &["--dt-check", "0.05"],
+        "--dt-check: the fine step 0.05 s is not smaller than the sweep's --dt 0.05 s",
+    );
+    refused(
+        &["--dt-check", "0.1:3"],
+        "the fine step 0.1 s is not smaller than the sweep's --dt 0.05 s",
+    );
+    refused(&["--dt-check", "0.01:0"], "--dt-check 0.01:0: N = 0");
+    refused(&["--dt-check", "0.01:x"], "--dt-check 0.01:x: N is not");
+    refused(&["--dt-tolerance", "0.01"], "--dt-check");
+    refused(
+        &["--dt-check", "0.01", "--dt-tolerance", "-1"],
+        "--dt-tolerance -1: expected a fraction > 0",
+    );
+}
+
+#[test]
+fn shards_check_their_own_points_and_the_merge_pools_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let cycle = short_cycle(dir.path());
+    let mut files = Vec::new();
+    let mut maxima = Vec::new();
+    for k in 1..=2 {
+        let path = dir.path().join(format!("shard{k}.json"));
+        let shard = format!("{k}/2");
+        let o = sweep_on(
+            &cycle,
+            &[
+                "--set",
+                "vehicle.gear_ratio=6:9:1",
+                "--shard",
+                &shard,
+                "--dt-check",
+                "0.01:1",
+                "--json",
+                path.to_str().unwrap(),
+                "-q",
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        maxima.push(max_difference(&read_json(&path)["dt_check"]));
+        files.push(path);
+    }
+    let merged = dir.path().join("merged.json");
+    let o = ev_plant(&[
+        "sweep",
+        "merge",
+        files[0].to_str().unwrap(),
+        files[1].to_str().unwrap(),
+        "--json",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let check = &read_json(&merged)["dt_check"];
+    // Shard 1 has points 0 and 2, shard 2 points 1 and 3: one sample each, the first.
+    assert_eq!(check["points"], serde_json::json!([0, 1]));
+    assert_eq!(max_difference(check), maxima[0].max(maxima[1]));
+    assert!(stdout(&o).contains("dt check: dt 0.05 s against 0.01 s on 2 points"));
+}

@@ -9,6 +9,7 @@ use clap::{Args, Subcommand};
 
 use ev_plant::cycle::{self, Cycle};
 use ev_plant::output::write_file;
+use ev_plant::study::dt_check::DtCheck;
 use ev_plant::study::grid::Shard;
 use ev_plant::study::plot::write_plots;
 use ev_plant::study::sweep::{self, SweepOutput, SweepSpec};
@@ -54,6 +55,13 @@ pub struct SweepArgs {
     /// e.g. "min wh_per_km subject to accel_0_50_s <= 8 and top_speed_kmh >= 80".
     #[arg(long)]
     pub objective: Option<String>,
+    /// Re-run N grid points (default 10, spread evenly, plus the objective's best) at the finer
+    /// step DT_FINE [s] and report each metric's relative difference coarse vs fine.
+    #[arg(long, value_name = "DT_FINE[:N]")]
+    pub dt_check: Option<String>,
+    /// With --dt-check: warn when a metric differs by more than this fraction (0.002 = 0.2 %).
+    #[arg(long, value_name = "FRACTION", requires = "dt_check")]
+    pub dt_tolerance: Option<f64>,
     /// Run only slice K of N (1-based) of the grid; join the slices with `sweep merge`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
@@ -98,10 +106,21 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         .map(Shard::parse)
         .transpose()
         .map_err(anyhow::Error::msg)?;
+    let check = args
+        .dt_check
+        .as_deref()
+        .map(|text| DtCheck::parse(text, args.dt, args.dt_tolerance))
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
     let cycle = Cycle::load(&args.cycle)?;
     let started = Instant::now();
-    let output = sweep::run(&spec, &base_tree, &source, &cycle, shard, args.threads)?;
+    let mut output = sweep::run(&spec, &base_tree, &source, &cycle, shard, args.threads)?;
     let wall_s = started.elapsed().as_secs_f64();
+    let started = Instant::now();
+    if let Some(check) = &check {
+        output = sweep::run_dt_check(output, check, &base_tree, &source, &cycle, args.threads)?;
+    }
+    let check_wall_s = started.elapsed().as_secs_f64();
     write_outputs(&output, &args.output)?;
     if !args.output.quiet {
         report(&output);
@@ -111,15 +130,20 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             args.threads
         };
         println!(
-            "{} points{} in {wall_s:.2} s on {threads} thread{}",
+            "{} points{} in {wall_s:.2} s on {threads} thread{}{}",
             output.points.len(),
             shard.map_or(String::new(), |s| format!(
                 " (shard {s} of {} grid points)",
                 spec.grid_points
             )),
             if threads == 1 { "" } else { "s" },
+            output.dt_check.as_ref().map_or(String::new(), |c| format!(
+                "; dt check: {} points in {check_wall_s:.2} s",
+                c.points.len()
+            )),
         );
     }
+    warn_dt_check(&output);
     every_point_refused(&output)
 }
 
@@ -152,6 +176,7 @@ fn run_merge(args: &MergeArgs) -> Result<()> {
     if !args.output.quiet {
         report(&output);
     }
+    warn_dt_check(&output);
     Ok(())
 }
 
@@ -197,5 +222,15 @@ fn report(output: &SweepOutput) {
         println!("{head} ({}): {}", best.objective, best.why);
     } else if output.shard.is_some() && output.spec.objective.is_some() {
         println!("objective: judged after `ev_plant sweep merge` (a shard sees part of the grid)");
+    }
+    if let Some(check) = &output.dt_check {
+        print!("{}", check.summary());
+    }
+}
+
+/// A step check above its tolerance is said on stderr, even with --quiet.
+fn warn_dt_check(output: &SweepOutput) {
+    if let Some(warning) = output.dt_check.as_ref().and_then(|c| c.warning.as_ref()) {
+        eprintln!("{warning}");
     }
 }

@@ -3,6 +3,6 @@
 //! each run (and the standard performance tests) is in [`crate::model`]; the grid, objective and
 //! per-point logic is `ev_model::study`, re-exported here beside the thread pool and plots.
 
-pub use ev_model::study::{grid, objective};
+pub use ev_model::study::{dt_check, grid, objective};
 pub mod plot;
 pub mod sweep;

@@ -23,6 +23,7 @@ use ev_model::model::{self, Caches, Pedals, State};
 use ev_model::route::Route;
 use ev_model::sim::{self, Record, RunError, RunOptions, STEP_COLUMNS};
 use ev_model::stepper::{check_dt, Command, StepError, Stepped, Stepper};
+use ev_model::study::dt_check::DtCheck;
 use ev_model::study::objective::Point;
 use ev_model::study::sweep::{self, ParamsText, SweepOutput, SweepSpec};
 use ev_model::study::StudyError;
@@ -1006,6 +1007,9 @@ pub struct SweepJob {
     spec: SweepSpec,
     base_tree: serde_yaml::Value,
     source: String,
+    /// `dt_check` and `dt_tolerance` as given (what the job pickles as), and parsed.
+    dt_check_text: Option<String>,
+    dt_check: Option<DtCheck>,
 }
 
 impl SweepJob {
@@ -1019,8 +1023,28 @@ impl SweepJob {
         )
     }
 
-    fn output(&self, points: Vec<Point>) -> PyResult<(String, String)> {
-        let output: SweepOutput = self.spec.finish(None, points).map_err(value_error)?;
+    /// The result; with a step check, its sample re-run at the fine step in this thread.
+    fn output(&self, py: Python<'_>, points: Vec<Point>) -> PyResult<(String, String)> {
+        let mut output: SweepOutput = self.spec.finish(None, points).map_err(value_error)?;
+        if let Some(check) = &self.dt_check {
+            let fine_spec = check.fine_spec(&self.spec);
+            let fine: Vec<Point> = py.detach(|| {
+                output
+                    .dt_sample(check)
+                    .into_iter()
+                    .map(|i| {
+                        sweep::evaluate_point(
+                            &fine_spec,
+                            &self.base_tree,
+                            &self.source,
+                            &self.cycle.cycle,
+                            i,
+                        )
+                    })
+                    .collect()
+            });
+            output = output.with_dt_check(check, &fine);
+        }
         let json = serde_json::to_string(&output.to_json())
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok((json, sweep::to_table(&output)))
@@ -1030,8 +1054,10 @@ impl SweepJob {
 #[pymethods]
 impl SweepJob {
     /// `sets` as `ev_plant sweep --set` takes them, after the parameters' own overrides.
+    /// `dt_check`: `"DT_FINE[:N]"` as `--dt-check`; `dt_tolerance` as `--dt-tolerance`.
     #[new]
-    #[pyo3(signature = (params, sets, cycle, dt_s = 0.01, until_empty = false, objective = None))]
+    #[pyo3(signature = (params, sets, cycle, dt_s = 0.01, until_empty = false, objective = None, dt_check = None, dt_tolerance = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
         sets: Vec<String>,
@@ -1039,6 +1065,8 @@ impl SweepJob {
         dt_s: f64,
         until_empty: bool,
         objective: Option<String>,
+        dt_check: Option<String>,
+        dt_tolerance: Option<f64>,
     ) -> PyResult<Self> {
         let mut all = params.overrides.clone();
         all.extend(sets.iter().cloned());
@@ -1059,6 +1087,14 @@ impl SweepJob {
             StudyError::Step(e) => step_error("dt", e),
             e => value_error(e),
         })?;
+        if dt_tolerance.is_some() && dt_check.is_none() {
+            return Err(value_error("dt_tolerance needs dt_check"));
+        }
+        let check = dt_check
+            .as_deref()
+            .map(|text| DtCheck::parse(text, dt_s, dt_tolerance))
+            .transpose()
+            .map_err(value_error)?;
         // The job's own parameters are the file without overrides: they are in `all`.
         let bare = Params {
             overrides: Vec::new(),
@@ -1071,6 +1107,8 @@ impl SweepJob {
             spec,
             base_tree,
             source,
+            dt_check_text: dt_check,
+            dt_check: check,
         })
     }
 
@@ -1125,12 +1163,12 @@ impl SweepJob {
                 .map(|p| p.expect("every point evaluated"))
                 .collect::<Vec<_>>()
         });
-        self.output(points)
+        self.output(py, points)
     }
 
     /// The whole result from points evaluated elsewhere: JSON lists in grid order, together
     /// every point once. `(sweep JSON, table text)`.
-    fn finish(&self, chunks: Vec<String>) -> PyResult<(String, String)> {
+    fn finish(&self, py: Python<'_>, chunks: Vec<String>) -> PyResult<(String, String)> {
         let mut points: Vec<Point> = Vec::with_capacity(self.spec.grid_points);
         for chunk in &chunks {
             let part: Vec<Point> = serde_json::from_str(chunk).map_err(value_error)?;
@@ -1146,7 +1184,7 @@ impl SweepJob {
                 "the evaluated points are not the grid's, each once and in order",
             ));
         }
-        self.output(points)
+        self.output(py, points)
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -1160,6 +1198,8 @@ impl SweepJob {
             me.spec.dt_s,
             me.spec.until_empty,
             me.spec.objective.clone(),
+            me.dt_check_text.clone(),
+            me.dt_check.and_then(|c| c.tolerance),
         );
         PyTuple::new(py, [class.into_any(), args.into_pyobject(py)?.into_any()])
     }

@@ -63,6 +63,21 @@ pub enum StudyError {
         "{file}: a different sweep from {first} (parameters, grid, cycle, dt or objective differ)"
     )]
     DifferentSweep { file: String, first: String },
+    #[error("--dt-check {text}: {reason} (expected DT_FINE[:N], e.g. 0.01:10)")]
+    BadDtCheck { text: String, reason: String },
+    #[error(
+        "--dt-check: the fine step {fine_dt_s} s is not smaller than the sweep's --dt {dt_s} s"
+    )]
+    DtCheckNotFiner { fine_dt_s: f64, dt_s: f64 },
+    #[error("--dt-tolerance {value}: expected a fraction > 0 (0.002 = 0.2 %)")]
+    BadDtTolerance { value: f64 },
+    #[error("{file}: its `dt_check` is not {first}'s (fine step and tolerance must agree)")]
+    DifferentDtCheck { file: String, first: String },
+    #[error("{file}: `dt_check` is not a step check: {error}")]
+    NotDtCheck {
+        file: String,
+        error: serde_json::Error,
+    },
     #[error("{file}: no `points` list")]
     NoPoints { file: String },
     #[error("{file}: a point is not an object")]

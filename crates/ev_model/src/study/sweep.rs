@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 use serde_yaml::Value as Yaml;
 
+use super::dt_check::{DtCheck, DtReport};
 use super::grid::{parse_axis, Grid, Shard};
 use super::objective::{evaluate, Best, Objective, Point};
 use super::StudyError;
@@ -46,6 +47,8 @@ pub struct SweepOutput {
     pub points: Vec<Point>,
     /// The objective's verdict; only for a whole grid (a shard cannot know the best).
     pub best: Option<Best>,
+    /// The step check (`--dt-check`), when asked for: see [`Self::with_dt_check`].
+    pub dt_check: Option<DtReport>,
 }
 
 /// The limit that kept the vehicle off the cycle longest (`none` if it never was).
@@ -278,6 +281,7 @@ impl SweepSpec {
             shard,
             points,
             best,
+            dt_check: None,
         })
     }
 }
@@ -287,14 +291,37 @@ fn swept_keys(spec: &SweepSpec) -> Vec<String> {
 }
 
 impl SweepOutput {
-    /// `{"sweep": spec, "shard": "K/N" | null, "points": [...], "best": ... | null}`.
+    /// `{"sweep": spec, "shard": "K/N" | null, "points": [...], "best": ... | null}`, and
+    /// `"dt_check": {...}` when the sweep was checked.
     pub fn to_json(&self) -> Json {
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "sweep": self.spec,
             "shard": self.shard.map(|s| s.to_string()),
             "points": self.points,
             "best": self.best,
-        })
+        });
+        if let Some(check) = &self.dt_check {
+            json["dt_check"] = serde_json::to_value(check).expect("a step check serializes");
+        }
+        json
+    }
+
+    /// The grid indices `check` re-runs: spread over this run's points, with the best one.
+    pub fn dt_sample(&self, check: &DtCheck) -> Vec<usize> {
+        let indices: Vec<usize> = self
+            .points
+            .iter()
+            .filter_map(|p| p.get("index").and_then(Json::as_u64).map(|i| i as usize))
+            .collect();
+        let best = self.best.as_ref().and_then(|b| b.index).map(|i| i as usize);
+        check.sample(&indices, best)
+    }
+
+    /// This output with the step check's report, from the sampled points re-run at the fine
+    /// step (by the caller's threads: [`DtCheck::fine_spec`] and [`evaluate_point`]).
+    pub fn with_dt_check(mut self, check: &DtCheck, fine_points: &[Point]) -> Self {
+        self.dt_check = Some(DtReport::new(check, &self, fine_points));
+        self
     }
 
     pub fn swept_keys(&self) -> Vec<String> {
@@ -370,12 +397,44 @@ pub fn merge(files: &[(String, Json)]) -> Result<SweepOutput, StudyError> {
         )?),
         None => None,
     };
-    Ok(SweepOutput {
+    let mut output = SweepOutput {
         spec,
         shard: None,
         points,
         best,
-    })
+        dt_check: None,
+    };
+    output.dt_check = merged_dt_check(files)?.map(|c| c.warned(&output));
+    Ok(output)
+}
+
+/// The shards' step checks pooled: one report over every shard's samples (each shard checks
+/// its own points: README "Sweeps on many machines: shards"). Refuses checks that disagree.
+fn merged_dt_check(files: &[(String, Json)]) -> Result<Option<DtReport>, StudyError> {
+    let mut first: Option<(&str, DtReport)> = None;
+    let mut samples = Vec::new();
+    for (name, json) in files {
+        let Some(value) = json.get("dt_check") else {
+            continue;
+        };
+        let report: DtReport =
+            serde_json::from_value(value.clone()).map_err(|error| StudyError::NotDtCheck {
+                file: name.clone(),
+                error,
+            })?;
+        if let Some((first_name, f)) = &first {
+            let same = f.fine_dt_s == report.fine_dt_s && f.tolerance == report.tolerance;
+            if !same {
+                return Err(StudyError::DifferentDtCheck {
+                    file: name.clone(),
+                    first: first_name.to_string(),
+                });
+            }
+        }
+        samples.extend(report.samples.iter().cloned());
+        first.get_or_insert((name, report));
+    }
+    Ok(first.map(|(_, f)| DtReport::from_samples(f.dt_s, &f.check(), samples)))
 }
 
 /// Scalar cells of a point, nested groups flattened to dotted keys, in point order.

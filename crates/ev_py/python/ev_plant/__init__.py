@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from concurrent.futures import Executor
-from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -610,6 +611,11 @@ class SweepResult:
     def spec(self) -> dict:
         return self._json["sweep"]
 
+    @property
+    def dt_check(self) -> Optional[dict]:
+        """The step check (``dt_check=``), as the CLI's JSON ``dt_check``, or None."""
+        return self._json.get("dt_check")
+
     def to_json(self) -> dict:
         """``{"sweep": …, "shard": None, "points": […], "best": …}``, the CLI's JSON."""
         return self._json
@@ -652,6 +658,8 @@ def sweep(
     workers: Optional[int] = None,
     executor: Optional[Executor] = None,
     chunk_points: Optional[int] = None,
+    dt_check: Union[str, float, Tuple[float, int], None] = None,
+    dt_tolerance: Optional[float] = None,
 ) -> SweepResult:
     """Run the simulator over a grid, as ``ev_plant sweep``: the result equals its JSON.
 
@@ -666,20 +674,43 @@ def sweep(
     Dask ``distributed.Client.get_executor()``, …) chunks of points are submitted to it; the
     sweep job pickles, so workers may be other processes or machines with ``ev_plant``
     installed.
+
+    ``dt_check`` (``"DT_FINE[:N]"``, a fine step, or ``(fine, n)``) re-runs a sample of points
+    at the finer step, as ``--dt-check``; ``dt_tolerance`` as ``--dt-tolerance``: the result's
+    :attr:`SweepResult.dt_check` holds the differences, and a ``UserWarning`` says when one is
+    above the tolerance.
     """
     params = params if params is not None else Params()
+    if isinstance(dt_check, tuple):
+        dt_check = f"{float(dt_check[0])!r}:{int(dt_check[1])}"
+    elif isinstance(dt_check, (int, float)):
+        dt_check = repr(float(dt_check))
     if isinstance(grid, Mapping):
         sets = [f"{k}={_range_text(k, v)}" for k, v in grid.items()]
     else:
         sets = list(grid)
-    job = SweepJob(params._native, sets, _cycle(cycle)._native, dt, until_empty, objective)
+    job = SweepJob(
+        params._native,
+        sets,
+        _cycle(cycle)._native,
+        dt,
+        until_empty,
+        objective,
+        dt_check,
+        dt_tolerance,
+    )
     if executor is None:
-        return SweepResult(*job.run(workers or os.cpu_count() or 1))
-    n = job.points
-    size = chunk_points or max(1, -(-n // (4 * (workers or os.cpu_count() or 1))))
-    chunks = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
-    futures = [executor.submit(_sweep_chunk, job, chunk) for chunk in chunks]
-    return SweepResult(*job.finish([f.result() for f in futures]))
+        result = SweepResult(*job.run(workers or os.cpu_count() or 1))
+    else:
+        n = job.points
+        size = chunk_points or max(1, -(-n // (4 * (workers or os.cpu_count() or 1))))
+        chunks = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+        futures = [executor.submit(_sweep_chunk, job, chunk) for chunk in chunks]
+        result = SweepResult(*job.finish([f.result() for f in futures]))
+    warning = (result.dt_check or {}).get("warning")
+    if warning:
+        warnings.warn(warning, UserWarning, stacklevel=2)
+    return result
 
 
 def _log_text(log: Any, index: int) -> tuple:

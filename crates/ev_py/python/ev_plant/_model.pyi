@@ -141,6 +141,8 @@ class SweepJob:
         dt_s: float = 0.01,
         until_empty: bool = False,
         objective: Optional[str] = None,
+        dt_check: Optional[str] = None,
+        dt_tolerance: Optional[float] = None,
     ) -> None: ...
     @property
     def points(self) -> int: ...
