@@ -14,8 +14,9 @@ const README: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
 
 /// Commands this test runs: the offline program and the shell's `printf`. The FMU's block
 /// needs the `ev_fmu` library built and FMPy installed, so it is not run here.
-const CHECKED_COMMANDS: [&str; 7] = [
+const CHECKED_COMMANDS: [&str; 8] = [
     "ev_plant simulate",
+    "ev_plant sweep",
     "ev_plant calibrate",
     "ev_plant label",
     "ev_plant perf",
@@ -26,6 +27,11 @@ const CHECKED_COMMANDS: [&str; 7] = [
 
 /// The varying row, kept as the README has it.
 const WALL_TIME_ROW: &str = "simulated / wall time";
+
+/// The varying rows: `simulate`'s wall-time row and the sweep's `N points in S s on T threads`.
+fn is_wall_time_row(line: &str) -> bool {
+    line.starts_with(WALL_TIME_ROW) || (line.contains(" points in ") && line.contains(" s on "))
+}
 
 /// One `$ command` of a block and the output lines the README shows under it.
 struct Example {
@@ -128,11 +134,11 @@ fn run(command: &str, dir: &Path) -> Vec<String> {
 
 /// `printed`, with the README's own wall-time row in place of the one printed now.
 fn with_readme_wall_time(printed: Vec<String>, expected: &[String]) -> Vec<String> {
-    let readme_row = expected.iter().find(|l| l.starts_with(WALL_TIME_ROW));
+    let readme_row = expected.iter().find(|l| is_wall_time_row(l));
     printed
         .into_iter()
         .map(|line| match readme_row {
-            Some(row) if line.starts_with(WALL_TIME_ROW) => row.clone(),
+            Some(row) if is_wall_time_row(&line) => row.clone(),
             _ => line,
         })
         .collect()
