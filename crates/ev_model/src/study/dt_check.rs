@@ -302,3 +302,46 @@ impl DtReport {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check(n: usize) -> DtCheck {
+        DtCheck::parse(&format!("0.01:{n}"), 0.1, None).unwrap()
+    }
+
+    #[test]
+    fn the_sample_spans_the_run_and_adds_the_best_once() {
+        let all: Vec<usize> = (0..1000).collect();
+        let s = check(10).sample(&all, Some(5));
+        assert_eq!(s, [0, 5, 111, 222, 333, 444, 555, 666, 777, 888, 999]);
+        assert_eq!(check(10).sample(&all, Some(111)).len(), 10);
+        // More samples than points: every point once; a shard's own indices only.
+        assert_eq!(check(10).sample(&[1, 3, 5], None), [1, 3, 5]);
+        assert_eq!(check(1).sample(&[2, 4], None), [2]);
+    }
+
+    #[test]
+    fn differences_are_relative_to_the_fine_value() {
+        let samples = vec![
+            DtSample {
+                index: 0,
+                values: vec![("wh_per_km".into(), 101.0, 100.0)],
+            },
+            DtSample {
+                index: 7,
+                values: vec![("wh_per_km".into(), 197.0, 200.0)],
+            },
+        ];
+        let c = DtCheck {
+            tolerance: Some(0.012),
+            ..check(2)
+        };
+        let r = DtReport::from_samples(0.1, &c, samples);
+        let m = &r.metrics[0];
+        assert_eq!((m.max_rel, m.worst_index), (0.015, 7));
+        assert!((m.mean_rel - 0.0125).abs() < 1e-15);
+        assert_eq!(r.exceeded, Some(true));
+    }
+}
