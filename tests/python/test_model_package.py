@@ -22,6 +22,7 @@ import pytest
 
 import ev_plant
 from rosgraph import REPO_ROOT, bins  # noqa: F401
+from sigint import interrupt_in_call
 
 # A 70 s cycle with two launches and a grade: short enough for many runs, long enough to bind
 # the motor's limits.
@@ -364,16 +365,8 @@ def test_ctrl_c_interrupts_a_long_simulate(venv_python):
         "ev_plant.simulate(laps=100000, columns=False)\n"
         "print('finished', flush=True)\n"
     )
-    child = subprocess.Popen([str(venv_python), "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert child.stdout.readline().strip() == "started"
-        time.sleep(0.5)
-        child.send_signal(signal.SIGINT)
-        out, err = child.communicate(timeout=60)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+    child, _ = interrupt_in_call([str(venv_python), "-c", script])
+    out, err = child.stdout, child.stderr
     assert "finished" not in out
     assert "KeyboardInterrupt" in err, err
     # 100000 laps would be 18 000 000 000 steps: it stopped long before.

@@ -12,9 +12,7 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import signal
 import statistics
-import subprocess
 import threading
 import time
 
@@ -22,6 +20,7 @@ import numpy as np
 import pytest
 
 import ev_plant
+from sigint import interrupt_in_call
 
 THREADS = 4
 
@@ -183,32 +182,9 @@ CTRL_C_BOUND_S = 0.2
 CTRL_C_TRIALS = 4
 
 
-def cpu_s(pid: int) -> float:
-    """User + system CPU time of process `pid` so far [s]."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def interrupt_once(venv_python, what: str) -> dict:
-    child = subprocess.Popen([str(venv_python), "-c", CTRL_C_CHILD, what], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-    try:
-        assert child.stdout.readline().strip() == "started", child.stderr.read()
-        # Inside the native call, however loaded the machine: after `started` the child's only
-        # work that takes CPU time is the call, so 0.3 s more of it means the call is running.
-        started_cpu_s = cpu_s(child.pid)
-        deadline = time.monotonic() + 60
-        while cpu_s(child.pid) < started_cpu_s + 0.3 and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert child.poll() is None
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        out, err = child.communicate(timeout=60)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+    child, sent = interrupt_in_call([str(venv_python), "-c", CTRL_C_CHILD, what])
+    out, err = child.stdout, child.stderr
     assert child.returncode == 0 and "finished" not in out, (out, err)
     report = json.loads(out.strip().splitlines()[-1])
     report["latency_s"] = report["caught"] - sent
