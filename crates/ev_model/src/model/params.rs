@@ -490,14 +490,16 @@ impl Params {
         use super::efficiency_map::{MapInterpolation, MapKind};
         let m = &self.motor;
         let map = &m.efficiency_map;
-        let given = |key: &'static str, given: bool| match given {
-            true => Err(refuse(
+        // A key of the other map form, `set`, is refused rather than ignored.
+        let given = |key: &str, set: bool| {
+            if !set {
+                return Ok(());
+            }
+            let kind = map.kind.name();
+            Err(refuse(
                 &format!("motor.efficiency_map.{key}"),
-                ParamProblem::NotUsedByMapKind {
-                    kind: map.kind.name(),
-                },
-            )),
-            false => Ok(()),
+                ParamProblem::NotUsedByMapKind { kind },
+            ))
         };
         if map.kind == MapKind::Power {
             given("speed_rpm", !map.speed_rpm.is_empty())?;
